@@ -1,0 +1,341 @@
+"""Frozen, validated parameter objects.
+
+Everything in the core is dimensionless, as in the paper (Zhu & Stone, JFM, §2): lengths are scaled by
+the filament length L, time by the solvent charge-relaxation time tau_s, fields by the Quincke threshold
+E_cri (eq. Ecri).
+
+Two objects describe a run:
+
+* :class:`Params` — the physical dimensionless groups (``E``, ``mu``, ``alpha``, ``eps``, ``R``, ``S``,
+  ``beta_p``) and the groups derived from them (``kappa``, ``c``, ``eta``);
+* :class:`Numerics` — how the equations are solved (grid points ``n``, time step ``dt``, ``t_end``,
+  save intervals, initial perturbation ``eps_P``, initial angle ``theta0``, time scheme).
+
+Both validate themselves when built and raise :class:`ParameterError` (a ``ValueError``) whose message
+names the parameter, its value and the allowed range. Both can be read from a TOML file
+(:func:`load_toml`) with sections ``[params]`` and ``[numerics]``; unknown keys are an error.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "ParameterError",
+    "Params",
+    "Numerics",
+    "load_toml",
+    "MIN_GRID_POINTS",
+    "SCHEMES",
+]
+
+#: Smallest grid the finite-difference stencils of the filament allow: the one-sided fourth-derivative
+#: stencils near each end use six points and the interior equations need at least two interior nodes.
+MIN_GRID_POINTS = 9
+
+#: Time schemes the simulator knows (see :mod:`elastoquincke.numerics.stepper`).
+SCHEMES = ("paper",)
+
+#: eps must keep c = 1 + 2 log(eps) < 0, i.e. eps < exp(-1/2).
+EPS_MAX = math.exp(-0.5)
+
+
+class ParameterError(ValueError):
+    """A parameter is missing, of the wrong type, or outside its allowed range."""
+
+
+def _number(name: str, value: Any, meaning: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            import numpy as np
+
+            if isinstance(value, np.generic) and np.isrealobj(value):
+                value = float(value)
+            else:
+                raise TypeError
+        except TypeError:
+            raise ParameterError(
+                f"{name} ({meaning}) must be a real number, got {value!r} ({type(value).__name__})"
+            ) from None
+    value = float(value)
+    if not math.isfinite(value):
+        raise ParameterError(f"{name} ({meaning}) must be finite, got {value}")
+    return value
+
+
+def _check(name: str, value: float, meaning: str, *, gt=None, ge=None, lt=None, le=None) -> None:
+    ok = True
+    rng = []
+    if gt is not None:
+        ok &= value > gt
+        rng.append(f"> {gt:g}")
+    if ge is not None:
+        ok &= value >= ge
+        rng.append(f">= {ge:g}")
+    if lt is not None:
+        ok &= value < lt
+        rng.append(f"< {lt:g}")
+    if le is not None:
+        ok &= value <= le
+        rng.append(f"<= {le:g}")
+    if not ok:
+        raise ParameterError(f"{name} ({meaning}) must be {' and '.join(rng)}, got {value:g}")
+
+
+@dataclass(frozen=True)
+class Params:
+    """Dimensionless groups of the sphere–filament problem (paper §2).
+
+    Parameters
+    ----------
+    E
+        Field strength Ē = E/E_cri (eq. Ecri). Quincke rotation of a lone sphere needs Ē > 1.
+    mu
+        Elasto-electro-viscous (EEV) number μ̄ = 8πμL⁴/(D τ_s) (eq. barmu); for the two-rod minimal
+        model of §5 it is μ̆ = 8πμL³/(K τ_s).
+    alpha
+        Size ratio α = A/L (sphere radius / filament length).
+    eps
+        Filament slenderness ε_sl = a/L; must keep c = 1 + 2 log ε < 0 (eq. c).
+    R, S
+        Conductivity and permittivity ratios σ_p/σ_s and ε_p/ε_s (paper: 2.3e-7 and 0.84).
+    beta_p
+        Inextensibility penalty β_p of eq. fila_T (paper: 100).
+    filament
+        ``False`` gives a lone Quincke sphere (no filament), the limit of Appendix C.
+    """
+
+    E: float
+    mu: float
+    alpha: float
+    eps: float = 0.01
+    R: float = 2.3e-7
+    S: float = 0.84
+    beta_p: float = 100.0
+    filament: bool = True
+
+    def __post_init__(self) -> None:
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        set_("E", _number("E", self.E, "field strength / Quincke threshold field"))
+        _check("E", self.E, "field strength / Quincke threshold field", ge=0)
+        set_("mu", _number("mu", self.mu, "elasto-electro-viscous number"))
+        _check("mu", self.mu, "elasto-electro-viscous number", gt=0)
+        set_("alpha", _number("alpha", self.alpha, "sphere radius / filament length"))
+        _check("alpha", self.alpha, "sphere radius / filament length", gt=0)
+        set_("eps", _number("eps", self.eps, "filament slenderness a/L"))
+        _check("eps", self.eps, "filament slenderness a/L, so that c = 1 + 2 log(eps) < 0",
+               gt=0, lt=round(EPS_MAX, 6))
+        set_("R", _number("R", self.R, "conductivity ratio sigma_p/sigma_s"))
+        _check("R", self.R, "conductivity ratio sigma_p/sigma_s", ge=0)
+        set_("S", _number("S", self.S, "permittivity ratio eps_p/eps_s"))
+        _check("S", self.S, "permittivity ratio eps_p/eps_s", gt=0)
+        if self.S == 1.0:
+            raise ParameterError(
+                "S (permittivity ratio eps_p/eps_s) must differ from 1: the initial dipole of "
+                "eq. bp_perturb divides by S - 1"
+            )
+        if abs(self.kappa - (self.R - 1.0) / (self.S - 1.0)) < 1e-12:
+            raise ParameterError(
+                f"R={self.R:g}, S={self.S:g} make kappa = (R-1)/(S-1): the instantaneous dipole of "
+                "eq. bp_perturb is undefined; change R or S"
+            )
+        set_("beta_p", _number("beta_p", self.beta_p, "inextensibility penalty"))
+        _check("beta_p", self.beta_p, "inextensibility penalty", ge=0)
+        if not isinstance(self.filament, bool):
+            raise ParameterError(f"filament must be True or False, got {self.filament!r}")
+
+    # ---- derived groups -------------------------------------------------------------------------
+    @property
+    def kappa(self) -> float:
+        """κ = (R+2)/(S+2), inverse Maxwell–Wagner time in units of τ_s (eq. kappa)."""
+        return (self.R + 2.0) / (self.S + 2.0)
+
+    @property
+    def c(self) -> float:
+        """Slender-body drag factor c = 1 + 2 log ε_sl < 0 (eq. c)."""
+        return 1.0 + 2.0 * math.log(self.eps)
+
+    @property
+    def eta(self) -> float:
+        """Rotational drag of the sphere η̄ = α³μ̄ (eq. bareta)."""
+        return self.alpha**3 * self.mu
+
+    @property
+    def translational_drag(self) -> float:
+        """Translational drag of the sphere 3αμ̄/4 (eq. force-free-non)."""
+        return 0.75 * self.alpha * self.mu
+
+    @property
+    def quincke_rate(self) -> float:
+        """Spin rate of a lone sphere Ω_QR = κ√(Ē²−1) (eq. non_omega_QR); 0 below threshold."""
+        return self.kappa * math.sqrt(self.E**2 - 1.0) if self.E > 1.0 else 0.0
+
+    def replace(self, **changes: Any) -> "Params":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Fields as a plain dict (the names used in CLI flags, files and JSON)."""
+        return dataclasses.asdict(self)
+
+    def derived(self) -> dict[str, float]:
+        """The derived groups kappa, c, eta."""
+        return {"kappa": self.kappa, "c": self.c, "eta": self.eta}
+
+
+@dataclass(frozen=True)
+class Numerics:
+    """How the equations are solved (Appendix A).
+
+    Parameters
+    ----------
+    n
+        Grid points on the filament N (paper: 201).
+    dt
+        Time step Δt. With the paper's lagged-tension scheme the penalty is stable only for roughly
+        β_p·Δt ≲ 0.5.
+    t_end
+        Final dimensionless time.
+    save_every
+        Interval of the saved time series (rounded to a whole number of steps).
+    shape_every
+        Interval of the saved filament shapes r(s) (rounded to a whole number of steps).
+    eps_P
+        Relative perturbation ε_P of the initial dipole, eq. bp_perturb (paper: 1e-4 to 1e-3).
+    theta0
+        Initial orientation angle θ₀ of the particle (radians, from e_z).
+    scheme
+        Time scheme; ``"paper"`` is the Appendix A scheme (lagged tension, backward Euler).
+    max_inextensibility_error
+        A run stops (status ``"blown_up"``) when max_s | |r_s| - 1 | exceeds this.
+    """
+
+    n: int = 201
+    dt: float = 5e-3
+    t_end: float = 100.0
+    save_every: float = 0.05
+    shape_every: float = 0.5
+    eps_P: float = 1e-3
+    theta0: float = 0.0
+    scheme: str = "paper"
+    max_inextensibility_error: float = 0.05
+
+    def __post_init__(self) -> None:
+        set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
+        if isinstance(self.n, bool) or not isinstance(self.n, int):
+            if isinstance(self.n, float) and self.n.is_integer():
+                set_("n", int(self.n))
+            else:
+                raise ParameterError(f"n (grid points on the filament) must be an integer, got {self.n!r}")
+        if self.n < MIN_GRID_POINTS:
+            raise ParameterError(
+                f"n (grid points on the filament) must be >= {MIN_GRID_POINTS} for the "
+                f"finite-difference stencils, got {self.n}"
+            )
+        set_("dt", _number("dt", self.dt, "time step"))
+        _check("dt", self.dt, "time step", gt=0)
+        set_("t_end", _number("t_end", self.t_end, "final time"))
+        _check("t_end", self.t_end, "final time", gt=0)
+        set_("save_every", _number("save_every", self.save_every, "time-series save interval"))
+        _check("save_every", self.save_every, "time-series save interval", gt=0)
+        set_("shape_every", _number("shape_every", self.shape_every, "filament-shape save interval"))
+        _check("shape_every", self.shape_every, "filament-shape save interval", gt=0)
+        set_("eps_P", _number("eps_P", self.eps_P, "initial dipole perturbation"))
+        set_("theta0", _number("theta0", self.theta0, "initial orientation angle"))
+        set_("max_inextensibility_error", _number(
+            "max_inextensibility_error", self.max_inextensibility_error, "blow-up threshold"))
+        _check("max_inextensibility_error", self.max_inextensibility_error, "blow-up threshold", gt=0)
+        if self.scheme not in SCHEMES:
+            raise ParameterError(f"scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
+        if self.dt > self.t_end:
+            raise ParameterError(f"dt (time step) must be <= t_end ({self.t_end:g}), got {self.dt:g}")
+
+    @property
+    def save_stride(self) -> int:
+        """Steps between saved time-series samples (at least 1)."""
+        return max(1, int(round(self.save_every / self.dt)))
+
+    @property
+    def shape_stride(self) -> int:
+        """Steps between saved filament shapes, a multiple of :attr:`save_stride`."""
+        k = max(1, int(round(self.shape_every / (self.dt * self.save_stride))))
+        return k * self.save_stride
+
+    @property
+    def n_steps(self) -> int:
+        """Number of time steps to reach t_end."""
+        return int(round(self.t_end / self.dt))
+
+    def replace(self, **changes: Any) -> "Numerics":
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dataclasses.asdict(self)
+
+
+_SECTIONS = {"params": Params, "numerics": Numerics}
+
+
+def _build(cls, values: dict[str, Any], where: str):
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ParameterError(
+            f"unknown key(s) {', '.join(unknown)} in {where}; allowed: {', '.join(sorted(names))}"
+        )
+    try:
+        return cls(**values)
+    except TypeError as exc:  # missing required fields
+        raise ParameterError(f"{where}: {exc}") from None
+
+
+def load_toml(path: str | Path, **overrides: Any) -> tuple[Params, Numerics]:
+    """Read ``[params]`` and ``[numerics]`` from a TOML file.
+
+    Keyword ``overrides`` (e.g. from CLI flags) replace file values; a key belongs to whichever of the
+    two objects has a field of that name. Unknown sections or keys raise :class:`ParameterError`.
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ParameterError(f"config file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"config file {path} is not valid TOML: {exc}") from None
+    unknown = sorted(set(data) - set(_SECTIONS))
+    if unknown:
+        raise ParameterError(
+            f"unknown section(s) {', '.join(unknown)} in {path}; allowed: [params], [numerics]"
+        )
+    return split_overrides(data.get("params", {}), data.get("numerics", {}), overrides, where=str(path))
+
+
+def split_overrides(
+    params: dict[str, Any], numerics: dict[str, Any], overrides: dict[str, Any], *, where: str = "input"
+) -> tuple[Params, Numerics]:
+    """Build (Params, Numerics) from two dicts and a flat dict of overrides (``None`` values ignored)."""
+    pnames = {f.name for f in dataclasses.fields(Params)}
+    nnames = {f.name for f in dataclasses.fields(Numerics)}
+    params = dict(params)
+    numerics = dict(numerics)
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if key in pnames:
+            params[key] = value
+        elif key in nnames:
+            numerics[key] = value
+        else:
+            raise ParameterError(f"unknown parameter {key!r}")
+    return _build(Params, params, f"[params] of {where}"), _build(Numerics, numerics, f"[numerics] of {where}")
+
+
+def _field_names(cls) -> list[str]:
+    return [f.name for f in dataclasses.fields(cls)]
+
+
