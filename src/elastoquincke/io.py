@@ -17,6 +17,7 @@ Records are buffered in memory and flushed to disk at every checkpoint, so memor
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -138,7 +139,7 @@ class MemoryWriter:
         self.shape_t.append(t)
         self.shapes.append(np.array(r, dtype=float))
 
-    def checkpoint(self, state) -> None:
+    def checkpoint(self, state, *, force: bool = False) -> None:
         self.state = state.copy()
 
     def finish(self, status: str, message: str) -> xr.Dataset:
@@ -160,10 +161,19 @@ def _meta(name: str) -> dict[str, str]:
 
 
 class NetCDFWriter:
-    """Streams a run to a netCDF4 file; see the module docstring for the layout.
+    """Streams a run to disk as atomic part files, merged into one netCDF file at the end.
 
-    ``mode="w"`` starts a new file; ``mode="a"`` reopens a file for :func:`resume`, truncating the
-    series and shapes written after its last checkpoint.
+    While the run goes, records are buffered in memory and, at a checkpoint at most every
+    ``checkpoint_every`` seconds of wall time, written as a complete netCDF part file
+    ``<name>.parts/part-NNNNN.nc`` (to a temporary name, then renamed: a part is either whole or
+    absent). Each part ends with the exact state at its last record (group ``checkpoint``). HDF5 files
+    that are being modified when a process is killed can be left unreadable; parts never are, so a
+    killed run keeps everything up to its last part, and :func:`open_run` reads the parts of a run that
+    never finished. At the end the parts are merged (streaming, one part in memory at a time) into
+    ``<name>`` (again via a temporary file and a rename) and removed.
+
+    ``mode="a"`` continues a run for :func:`~elastoquincke.simulation.resume`: its merged file (if
+    any) becomes part 0 of a new set of parts.
     """
 
     def __init__(
@@ -175,52 +185,46 @@ class NetCDFWriter:
         s: np.ndarray | None,
         *,
         mode: str = "w",
+        checkpoint_every: float = 5.0,
     ):
+        import shutil
+        import time
+
+        self._time = time.perf_counter
         self.path = Path(path)
+        self.parts = parts_dir(self.path)
         self.model = model
         self.names = ["t"] + series_names(model)
         self.series = _Buffer(self.names)
         self.shape_t: list[float] = []
         self.shapes: list[np.ndarray] = []
-        self.has_shapes = s is not None
+        self.s = s
+        self.checkpoint_every = float(checkpoint_every)
+        self.attrs = run_attrs(params, numerics, model)
         if mode == "w":
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = self.path
-            self.f = h5netcdf.File(tmp, "w")
-            dims: dict[str, int | None] = {"t": None}
-            if self.has_shapes:
-                dims.update(t_shape=None, s=s.size, component=2)
-            self.f.dimensions = dims
-            for k in self.names:
-                v = self.f.create_variable(k, ("t",), float, chunks=(4096,))
-                v.attrs.update(_meta(k))
-            if self.has_shapes:
-                v = self.f.create_variable("t_shape", ("t_shape",), float, chunks=(256,))
-                v.attrs.update(_meta("t_shape"))
-                v = self.f.create_variable("s", ("s",), float)
-                v[:] = s
-                v.attrs.update(_meta("s"))
-                v = self.f.create_variable("component", ("component",), dtype=h5py.string_dtype())
-                v[:] = np.array(["y", "z"], dtype=object)
-                v = self.f.create_variable(
-                    "r", ("t_shape", "s", "component"), float, chunks=(16, s.size, 2)
-                )
-                v.attrs.update(_meta("r"))
-            for key, val in run_attrs(params, numerics, model).items():
-                self.f.attrs[key] = val
-            self.f.flush()
+            if self.parts.exists():
+                shutil.rmtree(self.parts)
+            if self.path.exists():
+                self.path.unlink()
+            self.parts.mkdir()
+            self.n_parts = 0
         elif mode == "a":
-            self.f = h5netcdf.File(self.path, "a")
-            ck = self.f.groups["checkpoint"].attrs
-            self.f.resize_dimension("t", int(ck["n_series"]))
-            if self.has_shapes:
-                self.f.resize_dimension("t_shape", int(ck["n_shapes"]))
-            self.f.attrs["status"] = "running"
-            self.f.attrs["message"] = ""
-            self.f.attrs["t_end"] = numerics.t_end
-            self.f.flush()
+            if self.parts.exists():
+                self.n_parts = len(_part_files(self.parts))
+            elif self.path.exists():
+                self.parts.mkdir()
+                os.replace(self.path, self.parts / _part_name(0))
+                self.n_parts = 1
+            else:
+                raise ValueError(f"{self.path} has neither a file nor parts to continue")
+            old = _read_attrs(_part_files(self.parts)[-1])
+            keep = {k: old[k] for k in ("status", "message") if k in old}
+            self.attrs.update(keep)
         else:
             raise ValueError(f"mode must be 'w' or 'a', got {mode!r}")
+        self.attrs["status"] = "running"
+        self._last_part = -np.inf
 
     def append(self, values: dict[str, float]) -> None:
         self.series.add(values)
@@ -229,42 +233,137 @@ class NetCDFWriter:
         self.shape_t.append(t)
         self.shapes.append(np.array(r, dtype=float))
 
-    def _flush_records(self) -> None:
+    def checkpoint(self, state, *, force: bool = False) -> None:
+        """Write a part (records so far + the exact state) if ``checkpoint_every`` seconds have passed."""
+        now = self._time()
+        if force or now - self._last_part >= self.checkpoint_every:
+            self._write_part(state)
+            self._last_part = now
+
+    def _write_part(self, state) -> None:
+        # keep only what is not later than the checkpointed state (a run interrupted between
+        # appending a record and updating its state must not write records the state has not reached)
         data = self.series.take()
-        if data.shape[0]:
-            n0 = self.f.dimensions["t"].size
-            self.f.resize_dimension("t", n0 + data.shape[0])
-            for i, k in enumerate(self.names):
-                self.f.variables[k][n0:] = data[:, i]
-        if self.shapes:
-            m0 = self.f.dimensions["t_shape"].size
-            m = len(self.shapes)
-            self.f.resize_dimension("t_shape", m0 + m)
-            self.f.variables["t_shape"][m0:] = np.array(self.shape_t)
-            self.f.variables["r"][m0:] = np.array(self.shapes)
-            self.shape_t, self.shapes = [], []
+        data = data[data[:, 0] <= state.t + 1e-12]
+        keep = [i for i, t in enumerate(self.shape_t) if t <= state.t + 1e-12]
+        shape_t = np.array([self.shape_t[i] for i in keep], dtype=float)
+        shapes = np.array([self.shapes[i] for i in keep], dtype=float)
+        self.shape_t, self.shapes = [], []
+        final = self.parts / _part_name(self.n_parts)
+        tmp = final.with_suffix(".tmp")
+        with h5netcdf.File(tmp, "w") as f:
+            _write_body(f, self.names, data, shape_t, shapes, self.s, self.attrs)
+            save_state(f.create_group("checkpoint"), state)
+        os.replace(tmp, final)
+        self.n_parts += 1
 
-    def checkpoint(self, state) -> None:
-        """Flush the buffered records, then store the full state (exact float64) next to them."""
-        self._flush_records()
-        grp = self.f.groups.get("checkpoint") or self.f.create_group("checkpoint")
-        save_state(grp, state)
-        grp.attrs["n_series"] = self.f.dimensions["t"].size
-        grp.attrs["n_shapes"] = self.f.dimensions["t_shape"].size if self.has_shapes else 0
-        self.f.flush()
+    def finish(self, status: str, message: str, state=None) -> None:
+        """Write the last part, then merge all parts into the final file."""
+        self.attrs.update(status=status, message=message)
+        if state is not None and (self.series.rows or self.shapes or self.n_parts == 0):
+            self._write_part(state)
+        merge_parts(self.parts, self.path, attrs=self.attrs)
 
-    def finish(self, status: str, message: str) -> None:
-        self._flush_records()
-        self.f.attrs["status"] = status
-        self.f.attrs["message"] = message
-        self.f.flush()
-        self.f.close()
+    def abort(self) -> None:  # nothing is held open between parts
+        pass
 
-    def abort(self) -> None:
-        try:
-            self.f.close()
-        except Exception:  # pragma: no cover - closing a broken file
-            pass
+
+def parts_dir(path: str | Path) -> Path:
+    """Directory of the part files of a run file that is being written (or was killed)."""
+    path = Path(path)
+    return path.with_name(path.name + ".parts")
+
+
+def _part_name(i: int) -> str:
+    return f"part-{i:05d}.nc"
+
+
+def _part_files(parts: Path) -> list[Path]:
+    return sorted(parts.glob("part-*.nc"))
+
+
+def _read_attrs(path: Path) -> dict[str, Any]:
+    with h5netcdf.File(path, "r") as f:
+        return dict(f.attrs)
+
+
+def _write_body(f, names, data, shape_t, shapes, s, attrs) -> None:
+    dims: dict[str, int] = {"t": data.shape[0]}
+    if s is not None:
+        dims.update(t_shape=shape_t.size, s=s.size, component=2)
+    f.dimensions = dims
+    for i, k in enumerate(names):
+        v = f.create_variable(k, ("t",), float, data=data[:, i] if data.size else np.zeros(0))
+        v.attrs.update(_meta(k))
+    if s is not None:
+        v = f.create_variable("t_shape", ("t_shape",), float, data=shape_t)
+        v.attrs.update(_meta("t_shape"))
+        v = f.create_variable("s", ("s",), float, data=s)
+        v.attrs.update(_meta("s"))
+        v = f.create_variable("component", ("component",), dtype=h5py.string_dtype())
+        v[:] = np.array(["y", "z"], dtype=object)
+        v = f.create_variable("r", ("t_shape", "s", "component"), float,
+                              data=shapes.reshape(-1, s.size, 2))
+        v.attrs.update(_meta("r"))
+    for key, val in attrs.items():
+        f.attrs[key] = val
+
+
+def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None) -> Path:
+    """Concatenate the part files of a run into ``path`` (atomically) and remove the parts.
+
+    Streams one part at a time, so memory stays bounded by the largest part.
+    """
+    import shutil
+
+    files = _part_files(parts)
+    if not files:
+        raise ValueError(f"no part files in {parts}")
+    with h5netcdf.File(files[0], "r") as f0:
+        names = [k for k in f0.variables if f0.variables[k].dimensions == ("t",)]
+        has_shapes = "r" in f0.variables
+        s = np.array(f0.variables["s"][:]) if has_shapes else None
+        base_attrs = dict(f0.attrs)
+    n_t = n_sh = 0
+    for fp in files:
+        with h5netcdf.File(fp, "r") as f:
+            n_t += f.dimensions["t"].size
+            n_sh += f.dimensions["t_shape"].size if has_shapes else 0
+    tmp = path.with_name(path.name + ".tmp")
+    with h5netcdf.File(tmp, "w") as out:
+        dims: dict[str, int] = {"t": n_t}
+        if has_shapes:
+            dims.update(t_shape=n_sh, s=s.size, component=2)
+        out.dimensions = dims
+        for k in names:
+            out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k))
+        if has_shapes:
+            out.create_variable("t_shape", ("t_shape",), float).attrs.update(_meta("t_shape"))
+            out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
+            v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
+            v[:] = np.array(["y", "z"], dtype=object)
+            out.create_variable("r", ("t_shape", "s", "component"), float,
+                                chunks=(max(1, min(n_sh, 64)), s.size, 2)).attrs.update(_meta("r"))
+        i = j = 0
+        for fp in files:
+            with h5netcdf.File(fp, "r") as f:
+                m = f.dimensions["t"].size
+                for k in names:
+                    out.variables[k][i : i + m] = f.variables[k][:]
+                i += m
+                if has_shapes:
+                    q = f.dimensions["t_shape"].size
+                    out.variables["t_shape"][j : j + q] = f.variables["t_shape"][:]
+                    out.variables["r"][j : j + q] = f.variables["r"][:]
+                    j += q
+                last = fp
+        with h5netcdf.File(last, "r") as f:
+            save_state(out.create_group("checkpoint"), _state_from_group(f.groups["checkpoint"]))
+        for key, val in {**base_attrs, **(attrs or {})}.items():
+            out.attrs[key] = val
+    os.replace(tmp, path)
+    shutil.rmtree(parts)
+    return path
 
 
 _STATE_SCALARS = ("t", "step", "theta", "theta_prev", "P_Q", "P_3", "omega", "theta_check")
@@ -287,30 +386,39 @@ def save_state(grp, state) -> None:
         grp.variables["tension"][:] = state.tension
 
 
-def load_state(path: str | Path):
-    """The checkpointed state of a run file."""
+def _state_from_group(grp):
     from .numerics.stepper import State
 
-    with h5netcdf.File(path, "r") as f:
+    a = {k: grp.attrs[k] for k in _STATE_SCALARS}
+    st = State(
+        t=float(a["t"]),
+        step=int(a["step"]),
+        theta=float(a["theta"]),
+        theta_prev=float(a["theta_prev"]),
+        P_Q=float(a["P_Q"]),
+        P_3=float(a["P_3"]),
+        omega=float(a["omega"]),
+        theta_check=float(a["theta_check"]),
+        x_p=np.array(grp.attrs["x_p"], dtype=float),
+        U=np.array(grp.attrs["U"], dtype=float),
+    )
+    if "r" in grp.variables:
+        st.r = np.array(grp.variables["r"][:], dtype=float)
+        st.tension = np.array(grp.variables["tension"][:], dtype=float)
+    return st
+
+
+def load_state(path: str | Path):
+    """(state, attrs) of the last checkpoint of a run: its part files if it never finished, else its file."""
+    path = Path(path)
+    parts = parts_dir(path)
+    src = _part_files(parts)[-1] if parts.exists() and _part_files(parts) else path
+    if not src.exists():
+        raise ValueError(f"{path} does not exist")
+    with h5netcdf.File(src, "r") as f:
         if "checkpoint" not in f.groups:
             raise ValueError(f"{path} has no checkpoint: it cannot be resumed")
-        grp = f.groups["checkpoint"]
-        a = {k: grp.attrs[k] for k in _STATE_SCALARS}
-        st = State(
-            t=float(a["t"]),
-            step=int(a["step"]),
-            theta=float(a["theta"]),
-            theta_prev=float(a["theta_prev"]),
-            P_Q=float(a["P_Q"]),
-            P_3=float(a["P_3"]),
-            omega=float(a["omega"]),
-            theta_check=float(a["theta_check"]),
-            x_p=np.array(grp.attrs["x_p"], dtype=float),
-            U=np.array(grp.attrs["U"], dtype=float),
-        )
-        if "r" in grp.variables:
-            st.r = np.array(grp.variables["r"][:], dtype=float)
-            st.tension = np.array(grp.variables["tension"][:], dtype=float)
+        st = _state_from_group(f.groups["checkpoint"])
         attrs = dict(f.attrs)
     return st, attrs
 
@@ -326,11 +434,26 @@ def open_run(path: str | Path, *, lazy: bool | None = None) -> xr.Dataset:
     process; files over :data:`LOAD_LIMIT_BYTES` (or ``lazy=True``) are opened lazily.
     """
     path = Path(path)
+    parts = parts_dir(path)
+    if parts.exists() and _part_files(parts):
+        # a run that is still going or was killed: read its complete parts
+        pieces = [xr.load_dataset(fp, engine="h5netcdf") for fp in _part_files(parts)]
+        dims = ["t"] + (["t_shape"] if "r" in pieces[0] else [])
+        ds = xr.concat(pieces, dim="t", data_vars="minimal", coords="minimal", compat="override",
+                       join="outer") if len(dims) == 1 else _concat_two(pieces)
+        ds.attrs = dict(pieces[-1].attrs)
+        return ds
     if lazy is None:
         lazy = path.stat().st_size > LOAD_LIMIT_BYTES
     if lazy:
         return xr.open_dataset(path, engine="h5netcdf")
     return xr.load_dataset(path, engine="h5netcdf")
+
+
+def _concat_two(pieces: list[xr.Dataset]) -> xr.Dataset:
+    series = xr.concat([p.drop_dims("t_shape") for p in pieces], dim="t")
+    shapes = xr.concat([p[["r"]] for p in pieces], dim="t_shape")
+    return xr.merge([series, shapes], compat="override", combine_attrs="override")
 
 
 def finite_or_nan(x: float) -> float:

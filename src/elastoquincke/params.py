@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -146,6 +147,15 @@ class Params:
             )
         set_("beta_p", _number("beta_p", self.beta_p, "inextensibility penalty"))
         _check("beta_p", self.beta_p, "inextensibility penalty", ge=0)
+        try:
+            scale_ok = math.isfinite(self.kappa**2 * self.eta * max(self.E, 1.0) * self.alpha)
+        except OverflowError:
+            scale_ok = False
+        if not scale_ok:
+            raise ParameterError(
+                f"alpha={self.alpha:g} and mu={self.mu:g} give eta = alpha**3*mu, which "
+                "overflows the dipole scale; use physically sized values (alpha ~ 0.1-1, mu <~ 1e8)"
+            )
         if not isinstance(self.filament, bool):
             raise ParameterError(f"filament must be True or False, got {self.filament!r}")
 
@@ -227,8 +237,10 @@ class Numerics:
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
-        if isinstance(self.n, bool) or not isinstance(self.n, int):
-            if isinstance(self.n, float) and self.n.is_integer():
+        if isinstance(self.n, numbers.Integral) and not isinstance(self.n, bool):
+            set_("n", int(self.n))
+        else:
+            if isinstance(self.n, numbers.Real) and float(self.n).is_integer():
                 set_("n", int(self.n))
             else:
                 raise ParameterError(f"n (grid points on the filament) must be an integer, got {self.n!r}")

@@ -67,6 +67,7 @@ def simulate(
     stop_wall_time: float | None = None,
     callback: Callable[[State], None] | None = None,
     overwrite: bool = True,
+    checkpoint_every: float = 5.0,
 ) -> Result:
     """Run the sphere–filament model (or the lone sphere when ``params.filament`` is False).
 
@@ -82,6 +83,8 @@ def simulate(
         Stop cleanly (status ``"interrupted"``, resumable) after this many seconds of wall time.
     callback
         Called with the state after every saved sample.
+    checkpoint_every
+        With ``out``: wall-time seconds between checkpoints (a killed run loses at most this much).
 
     Returns
     -------
@@ -100,14 +103,14 @@ def simulate(
         out = Path(out)
         if out.exists() and not overwrite:
             raise ParameterError(f"output file {out} exists; pass overwrite=True or resume it")
-        writer = NetCDFWriter(out, params, numerics, stepper.model, s)
+        writer = NetCDFWriter(out, params, numerics, stepper.model, s, checkpoint_every=checkpoint_every)
     else:
         writer = MemoryWriter(params, numerics, stepper.model, s)
     st = stepper.initial_state()
     writer.append(_record(stepper, st))
     if s is not None:
         writer.append_shape(st.t, st.r)
-    writer.checkpoint(st)
+    writer.checkpoint(st, force=True)
     return _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, out)
 
 
@@ -118,6 +121,7 @@ def resume(
     progress: bool = False,
     stop_wall_time: float | None = None,
     callback: Callable[[State], None] | None = None,
+    checkpoint_every: float = 5.0,
 ) -> Result:
     """Continue a run from the checkpoint of its file, appending to the same file.
 
@@ -125,16 +129,21 @@ def resume(
     holds the exact state and the series written after it are discarded. ``t_end`` extends (or
     restates) the final time.
     """
+    from .io import parts_dir
+
     path = Path(path)
-    if not path.exists():
+    if not path.exists() and not parts_dir(path).exists():
         raise ParameterError(f"cannot resume: {path} does not exist")
-    st, attrs = load_state(path)
+    try:
+        st, attrs = load_state(path)
+    except (OSError, ValueError) as exc:
+        raise ParameterError(f"cannot resume {path}: {exc}") from None
     params, numerics, model = read_run_attrs(attrs)
     if t_end is not None:
         numerics = numerics.replace(t_end=float(t_end))
     stepper = make_stepper(params, numerics)
     s = stepper.grid.s if stepper.model == "full" else None
-    writer = NetCDFWriter(path, params, numerics, model, s, mode="a")
+    writer = NetCDFWriter(path, params, numerics, model, s, mode="a", checkpoint_every=checkpoint_every)
     if st.step >= numerics.n_steps:
         writer.finish("completed", f"nothing to do: the run already reached t = {st.t:g}")
         ds = open_run(path)
@@ -176,12 +185,14 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
                         f"inextensibility error {err:.3g} exceeds max_inextensibility_error = {max_err:g} "
                         "(the filament is collapsing)",
                     ))
+                # order matters for a consistent checkpoint if interrupted here: the writer drops
+                # records and shapes later than the state it checkpoints
+                if has_shapes and (st.step % shape_stride == 0 or st.step == n_steps):
+                    writer.append_shape(st.t, st.r)
                 writer.append(rec)
                 good = st
                 if callback is not None:
                     callback(st)
-                if has_shapes and (st.step % shape_stride == 0 or st.step == n_steps):
-                    writer.append_shape(st.t, st.r)
                 if st.step % shape_stride == 0 or st.step == n_steps:
                     writer.checkpoint(st)
                     if bar is not None:
@@ -197,21 +208,16 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
         status = "interrupted"
         why = str(exc) or "interrupted"
         message = f"{why} at t = {good.t:.6g}; continue with resume() / --resume"
-        # the last good sample is consistent: checkpoint it so that nothing finished is lost
-        try:
-            writer.checkpoint(good)
-        except Exception:  # pragma: no cover - best effort on the way out
-            pass
     finally:
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
-    if status == "blown_up":
-        writer.checkpoint(good)
+    # the last good sample is consistent: checkpoint it so that nothing finished is lost
     if isinstance(writer, NetCDFWriter):
-        writer.finish(status, message)
+        writer.finish(status, message, state=good)
         ds = open_run(path)
     else:
+        writer.checkpoint(good)
         ds = writer.finish(status, message)
     ds.attrs["wall_time_s"] = wall
     log.info("%s: %s (%.2f s)", status, message, wall)

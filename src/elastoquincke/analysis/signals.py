@@ -48,8 +48,13 @@ RATE_RTOL = 0.05
 RATE_ATOL_FRAC = 1e-3
 #: Fewest peaks of a log-linear peak fit (two degrees of freedom for the standard error).
 MIN_PEAKS = 4
-#: Fewest samples of the fallback fit on log|x(t)| (non-oscillatory growth or decay).
+#: Fewest samples of the fallback fit on log|x(t)| (non-oscillatory growth or decay); that fit is
+#: kept only when log|x| spans an e-fold and its rms residual is below SAMPLES_RMS.
 MIN_SAMPLES = 8
+SAMPLES_RMS = 0.05
+#: Growth has saturated when the latest local rate is below SATURATION_FRAC x the largest one;
+#: a run still growing at its full rate uses all its peaks (no amplitude cap).
+SATURATION_FRAC = 0.5
 #: The "last window" of a run: its final 10 % (and at least 3 samples).
 WINDOW_FRAC = 0.1
 #: Periodic state: the last N_PERIODS whole periods, spacings and peak values converged to PERIOD_RTOL.
@@ -124,7 +129,8 @@ def local_peaks(t, x, kind: str = "max") -> Peaks:
     A sample (or a plateau of equal samples) is a peak when it is strictly above the samples on
     both sides; the first and last samples are never peaks. Each single-sample top at index i is
     refined by the parabola through samples i-1, i, i+1: its vertex gives the peak time and value
-    (error O(h^3) in value for a smooth signal sampled every h). Non-finite samples never make peaks.
+    (for a smooth signal sampled every h: error O(h^2) in time, O(h^3) in value, smaller for a
+    symmetric peak). Non-finite samples never make peaks.
     """
     if kind not in ("max", "min", "abs"):
         raise ValueError(f"kind must be 'max', 'min' or 'abs', got {kind!r}")
@@ -294,14 +300,57 @@ def _longest_run(ok: np.ndarray) -> tuple[int, int]:
     return best
 
 
-def _fit_samples(t, x, i0: int, i1: int, branch: str, note: str) -> GrowthFit:
-    """Fallback: least squares of log|x| on samples i0..i1-1 (non-oscillatory growth or decay)."""
+def _still_growing(pk: Peaks) -> bool:
+    """Do the peaks grow at their full rate to the end? True when the median of the last three
+    local rates is positive and at least SATURATION_FRAC x the largest running-median local rate,
+    and the peaks grew by at least a factor e overall."""
+    v = pk.value
+    if v.size < 2:
+        return False
+    lag = 2 if np.mean(np.sign(v[1:]) != np.sign(v[:-1])) >= 0.5 else 1
+    r = _local_rates(pk.t, np.abs(v), lag)
+    if r.size < 3:
+        return False
+    smooth = np.array([np.median(r[max(0, j - 1) : j + 2]) for j in range(r.size)])
+    r_end = float(np.median(r[-3:]))
+    grew = math.log(abs(v[-1]) / abs(v[0])) >= 1.0 if v[0] != 0 else False
+    return r_end > 0 and r_end >= SATURATION_FRAC * float(smooth.max()) and grew
+
+
+def _fit_samples(t, x, i0: int, i1: int, branch: str, note: str, rate_rtol: float = RATE_RTOL) -> GrowthFit:
+    """Fallback: least squares of log|x| on samples i0..i1-1 (non-oscillatory growth or decay).
+
+    Within [i0, i1) only the run of samples whose local slope d log|x|/dt agrees with the reference
+    slope within ``rate_rtol`` is kept: growing — the reference is the median slope of the last
+    tenth, and the run extends back from the end; decaying — the longest run agreeing with the
+    median slope.
+    """
     tt, aa = t[i0:i1], np.abs(x[i0:i1])
     ok = aa > 0
     tt, aa = tt[ok], aa[ok]
     if tt.size < MIN_SAMPLES:
         return GrowthFit(branch=branch, reason=f"no linear phase: {note}; only {tt.size} usable samples")
-    rate, stderr, icpt = _ols(tt, np.log(aa))
+    la = np.log(aa)
+    slope = np.diff(la) / np.diff(tt)
+    if branch == "growing":
+        ref = float(np.median(slope[-max(1, slope.size // 10):]))
+        good = np.abs(slope - ref) <= rate_rtol * abs(ref)
+        a = slope.size
+        while a - 1 >= 0 and good[a - 1]:
+            a -= 1
+        b = slope.size
+    else:
+        ref = float(np.median(slope))
+        a, b = _longest_run(np.abs(slope - ref) <= rate_rtol * abs(ref))
+    tt, la = tt[a : b + 1], la[a : b + 1]
+    if tt.size < MIN_SAMPLES:
+        return GrowthFit(branch=branch, reason=f"no linear phase: {note}; the log|x| slope of the samples "
+                         "is not constant")
+    rate, stderr, icpt = _ols(tt, la)
+    rms = float(np.sqrt(np.mean((la - icpt - rate * tt) ** 2)))
+    if rms > SAMPLES_RMS or abs(la[-1] - la[0]) < 1.0:
+        return GrowthFit(branch=branch, reason=f"no linear phase: {note}, and log|x| of the samples is not "
+                         f"a line over an e-fold (rms {rms:.2g})")
     return GrowthFit(rate, stderr, 0.0, float(tt[0]), float(tt[-1]), int(tt.size), "samples", icpt, branch,
                      f"non-oscillatory fit of log|x| on samples ({note}); stderr ignores the "
                      "correlation of successive residuals")
@@ -326,29 +375,47 @@ def growth_rate(
 
     Rule, step by step:
 
-    1. Samples after the first non-finite value are dropped (blown-up runs).
+    1. Samples from the first non-finite value on are dropped (blown-up runs).
     2. Initial transients are skipped: only t >= ``t_skip`` is used, by default
-       t_0 + ``n_relax``/``kappa`` (dipole relaxation e^{-κt}; e^{-10} with the default), or t_0
-       when ``kappa`` is not given.
-    3. Peaks are the local maxima of |x| (:func:`local_peaks`, ``kind="abs"``).
-       A_ref = max |x| over the last window (``window_frac`` of the run).
-    4. Growing (A_ref > first peak after ``t_skip``): candidates are the peaks before x first
-       reaches ``amp_frac`` × A_ref. Decaying otherwise: candidates are the peaks down to
-       max(``floor_rel`` × first peak, ``floor_abs``), then trailing peaks whose local rate
-       departs from the median local rate are dropped (round-off tail).
-    5. Local rates r_j between peaks of the same sign (two apart when peaks alternate in sign,
-       else neighbours). The reference is the median of the last three; the window extends back
-       from the last candidate as long as |r_j - ref| <= ``rate_rtol``·|ref| +
-       ``rate_atol_frac``·σ_i (so a slow early transient is left out).
-    6. σ_r, its standard error: least squares of log|peak| against peak time over the window
-       (at least ``min_peaks`` peaks); σ_i = 2π/(mean spacing of same-sign peaks) there.
-    7. Without enough peaks (non-oscillatory growth or decay), log|x| of the samples is fitted
-       instead, from the last peak / sign change to the amplitude cap (``method="samples"``,
-       ``frequency`` 0).
+       t_0 + ``n_relax``/``kappa`` (dipole relaxation e^{-κt}: e^{-10} ≈ 5e-5 with the default),
+       or t_0 when ``kappa`` is not given.
+    3. Peaks are the local maxima of |x| (:func:`local_peaks`, ``kind="abs"``), signed.
+       A_ref = max |x| over the last window (final ``window_frac`` of the run).
+    4. *Growing* (A_ref > max |x| over the first ``window_frac`` of the run after ``t_skip``):
 
-    The base state is x = 0 (the stationary equilibrium Ω = 0): a linear phase about a nonzero
-    mean is not what this fits. Invariant to the scale of x and to a shift of t (with ``t_skip``
-    shifted alike).
+       * if the run ends still growing at its full rate (the median of the last three local
+         rates is positive and at least ``SATURATION_FRAC`` = 1/2 of the largest one, and the
+         peaks grew by at least a factor e), every peak is a candidate — there is no
+         nonlinearity to stay clear of;
+       * otherwise (saturated) the candidates are the peaks before |x| first reaches
+         ``amp_frac`` × A_ref (default 10 %: for Stuart–Landau saturation the instantaneous rate
+         is σ_r (1 - (A/A_sat)²), ≤ 1 % low at the cap).
+
+       The window then extends back from the last candidate while the local rates agree with
+       the median of the last three (the purest linear phase is the latest one).
+    5. *Decaying* (otherwise): the candidates are the peaks down to
+       max(``floor_rel`` × first peak, ``floor_abs``) (default 1e-12: round-off floor); the window
+       is the longest run of local rates that agree with their median (fast modes die first and
+       round-off garbles the tail).
+    6. Local rates r_j = Δ log|peak| / Δt between peaks of the same sign (two apart when most
+       successive peaks alternate in sign, else neighbours). "Agree" means
+       |r_j - ref| <= ``rate_rtol``·|ref| + ``rate_atol_frac``·σ_i (defaults 5 % and 1e-3). Inside
+       the window, the longest run of peak spacings within 25 % of their median is kept (spurious
+       round-off peaks come in bunches).
+    7. σ_r and its standard error: ordinary least squares of log|peak| against peak time over the
+       window, at least ``min_peaks`` (4) peaks; σ_i = 2π / (mean spacing of same-sign peaks).
+       The window must show an oscillation about 0 (≥ 90 % of successive peaks alternate in
+       sign) or change by at least an e-fold; otherwise it is a saturated oscillation about a
+       nonzero mean, not a linear phase (NaN).
+    8. With too few peaks (non-oscillatory growth or decay) log|x| of the samples is fitted
+       instead, after the last peak / sign change and before the amplitude cap or floor, on the
+       run of samples whose slope d log|x|/dt agrees with the reference slope (as in 4–5)
+       (``method="samples"``, ``frequency`` 0); kept only if log|x| spans an e-fold and the rms
+       residual is below 0.05; its stderr ignores the correlation of successive residuals.
+
+    Otherwise the result is NaN with a ``reason``. The base state is x = 0 (the stationary
+    equilibrium Ω = 0): a linear phase about a nonzero mean is not what this fits. The result is
+    invariant to the scale of x and to a shift of t (with ``t_skip`` shifted alike).
     """
     t, x = as_series(t, x)
     bad = np.flatnonzero(~np.isfinite(x))
@@ -369,26 +436,32 @@ def growth_rate(
     if not (a_first > 0):
         return GrowthFit(reason="signal is zero after t_skip")
 
-    if a_ref > a_first:  # ---- growing
+    # growing or decaying: the last window against the first window_frac of the run after t_skip
+    early = (t >= t_skip) & (t <= t_skip + window_frac * (t[-1] - t_skip))
+    a_early = float(np.max(np.abs(x[early]))) if np.any(early) else a_first
+    if a_ref > a_early:  # ---- growing
         branch = "growing"
-        cap = amp_frac * a_ref
-        above = np.flatnonzero(np.abs(x[i_skip:]) >= cap)
-        if above.size == 0:  # cannot happen (the last window reaches a_ref) but be safe
-            return GrowthFit(branch=branch, reason="amplitude never reaches the cap")
-        i_cross = i_skip + int(above[0])
-        t_cross = t[i_cross]
-        if i_cross == i_skip:
-            return GrowthFit(branch=branch, reason=f"no linear phase: |x| >= {amp_frac:g} x final amplitude "
-                             f"already at t_skip={t_skip:g}")
-        cand = pk.select((pk.t < t_cross) & (a_all < cap))
-        spacing = float(np.mean(np.diff(cand.t))) if len(cand) >= 2 else math.inf
-        if len(cand) < min_peaks or t_cross - cand.t[-1] > 2.5 * spacing:
-            last_peak = cand.t[-1] if len(cand) else -math.inf
-            sgn = np.sign(x[i_skip:i_cross])
-            flips = np.flatnonzero(sgn[1:] != sgn[:-1])
-            t_flip = t[i_skip + flips[-1] + 1] if flips.size else -math.inf
-            i0 = int(np.searchsorted(t, max(t_skip, last_peak, t_flip), side="right"))
-            return _fit_samples(t, x, i0, i_cross, branch, "too few peaks before the amplitude cap")
+        if len(pk) >= min_peaks and _still_growing(pk):
+            # still growing at its full rate at the end of the run: no nonlinearity to stay clear of
+            cand = pk
+        else:
+            cap = amp_frac * a_ref
+            above = np.flatnonzero(np.abs(x[i_skip:]) >= cap)
+            i_cross = i_skip + int(above[0]) if above.size else t.size
+            if i_cross == i_skip:
+                return GrowthFit(branch=branch, reason=f"no linear phase: |x| >= {amp_frac:g} x final "
+                                 f"amplitude already at t_skip={t_skip:g}")
+            t_cross = t[i_cross] if i_cross < t.size else math.inf
+            cand = pk.select((pk.t < t_cross) & (a_all < cap))
+            spacing = float(np.mean(np.diff(cand.t))) if len(cand) >= 2 else math.inf
+            if len(cand) < min_peaks or t_cross - cand.t[-1] > 2.5 * spacing:
+                last_peak = cand.t[-1] if len(cand) else -math.inf
+                sgn = np.sign(x[i_skip:i_cross])
+                flips = np.flatnonzero(sgn[1:] != sgn[:-1])
+                t_flip = t[i_skip + flips[-1] + 1] if flips.size else -math.inf
+                i0 = int(np.searchsorted(t, max(t_skip, last_peak, t_flip), side="right"))
+                return _fit_samples(t, x, i0, i_cross, branch, "too few peaks before the amplitude cap",
+                                    rate_rtol)
         end = len(cand)
     else:  # ---- decaying
         branch = "decaying"
@@ -401,7 +474,7 @@ def growth_rate(
             flo = max(floor_rel * a0, floor_abs)
             stop = np.flatnonzero((np.abs(x[i0:]) < flo) | (np.sign(x[i0:]) != np.sign(x[i0])))
             i1 = i0 + int(stop[0]) if stop.size else t.size
-            return _fit_samples(t, x, i0, i1, branch, "too few peaks")
+            return _fit_samples(t, x, i0, i1, branch, "too few peaks", rate_rtol)
         end = len(cand)
 
     tp, vp = cand.t[:end], cand.value[:end]
@@ -440,7 +513,13 @@ def growth_rate(
     if tw.size < min_peaks:
         return GrowthFit(branch=branch, reason=f"no consistent linear phase: only {tw.size} peaks agree "
                          f"(need {min_peaks})", peak_t=tw, peak_value=vw)
-    rate, stderr, icpt = _ols(tw, np.log(np.abs(vw)))
+    la = np.log(np.abs(vw))
+    alternating = float(np.mean(np.sign(vw[1:]) != np.sign(vw[:-1])))
+    if alternating < 0.9 and abs(la[-1] - la[0]) < 1.0:
+        return GrowthFit(branch=branch, reason="no linear phase about 0: the peaks neither alternate in sign "
+                         "nor change by an e-fold (an oscillation about a nonzero mean?)",
+                         peak_t=tw, peak_value=vw)
+    rate, stderr, icpt = _ols(tw, la)
     lag = _lag(vw)
     freq = float(2.0 * math.pi * (tw.size - 1) / (lag * (tw[-1] - tw[0])))
     return GrowthFit(rate, stderr, freq, float(tw[0]), float(tw[-1]), int(tw.size), "peaks", icpt, branch,

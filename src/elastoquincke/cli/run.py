@@ -76,8 +76,10 @@ def _sigterm_as_interrupt() -> None:
 @click.option("--resume", "resume_file", type=click.Path(dir_okay=False),
               help="continue the run in this file (to --t-end if given)")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="progress bar on stderr")
+@click.option("--checkpoint-every", "checkpoint_every", type=float, default=5.0, show_default=True,
+              help="wall-time seconds between checkpoints (a killed run loses at most this much)")
 @click.option("--json", "as_json", is_flag=True, help="print a JSON summary when done")
-def run(config, out, resume_file, progress, as_json, **flags):
+def run(config, out, resume_file, progress, checkpoint_every, as_json, **flags):
     """Simulate the sphere–filament object (Appendix A scheme) and write a netCDF file.
 
     Example: elastoquincke run --E 1.5 --mu 635 --alpha 0.3 --t-end 2000 --out run.nc
@@ -92,10 +94,11 @@ def run(config, out, resume_file, progress, as_json, **flags):
                 "--resume continues a run with its own parameters; only --t-end may be given "
                 f"(got {', '.join('--' + k for k in extra) or '--config'})"
             )
-        result = resume(resume_file, t_end=flags.get("t_end"), progress=progress)
+        result = resume(resume_file, t_end=flags.get("t_end"), progress=progress,
+                        checkpoint_every=checkpoint_every)
     else:
         params, numerics = params_from_flags(config, flags)
-        result = simulate(params, numerics, out=out, progress=progress)
+        result = simulate(params, numerics, out=out, progress=progress, checkpoint_every=checkpoint_every)
     click.echo(f"{result.status}: {result.message}", err=True)
     click.echo(f"wrote {result.path}", err=True)
     if as_json:

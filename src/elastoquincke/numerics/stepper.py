@@ -94,7 +94,8 @@ class ParticleStepper:
     def initial_state(self) -> State:
         th = self.numerics.theta0
         pq, p3 = quincke.initial_dipole(self.params, th, self.numerics.eps_P)
-        return State(t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, theta_check=th)
+        om = quincke.electric_torque(self.params, th, pq, p3) / self.params.eta  # eq. non-theta at t = 0
+        return State(t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, omega=om, theta_check=th)
 
     def step(self, st: State) -> State:
         p, dt = self.params, self.dt
@@ -368,9 +369,12 @@ class PaperStepper:
         th = nm.theta0
         pq, p3 = quincke.initial_dipole(p, th, nm.eps_P)
         r = (p.alpha + self.grid.s)[:, None] * _tangent(th)[None, :]
+        # Ω at t = 0 from the torque balance (the straight filament exerts no torque): not zero, since
+        # the dipole is perturbed (caption of Fig. 3). It is reported only; the step does not use it.
+        om = quincke.electric_torque(p, th, pq, p3) / p.eta
         return State(
-            t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, r=r, tension=np.zeros(self.grid.n),
-            theta_check=th,
+            t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, omega=om,
+            r=r, tension=np.zeros(self.grid.n), theta_check=th,
         )
 
     def diagnostics(self, st: State) -> dict[str, float]:

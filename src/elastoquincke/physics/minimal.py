@@ -51,6 +51,7 @@ __all__ = [
     "velocities_batch",
     "dipole_rates",
     "rhs",
+    "rhs_jacobian",
     "steady_dipole",
     "initial_dipole",
     "body_to_lab",
@@ -170,6 +171,21 @@ def rhs(t: float, y: np.ndarray, params: Params) -> np.ndarray:
             Uz,
         ]
     )
+
+
+def rhs_jacobian(t: float, y: np.ndarray, params: Params) -> np.ndarray:
+    """Jacobian of :func:`rhs` for the implicit solvers: forward differences in (θ, θ₁, P_Q, P_3)
+    (5 evaluations); the columns of (y_p, z_p) are exactly zero (nothing depends on the position),
+    which also spares SciPy's own estimate from blowing up its step on those columns."""
+    y = np.asarray(y, dtype=float)
+    f0 = rhs(t, y, params)
+    J = np.zeros((6, 6))
+    for j in range(4):
+        h = 1.5e-8 * max(1.0, abs(y[j]))
+        yp = y.copy()
+        yp[j] += h
+        J[:, j] = (rhs(t, yp, params) - f0) / h
+    return J
 
 
 def steady_dipole(theta: float, params: Params) -> tuple[float, float]:

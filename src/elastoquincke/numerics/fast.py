@@ -1,0 +1,193 @@
+"""Compiled fast path of the paper's scheme: :class:`FastPaperStepper`.
+
+Same scheme, same numbers as :class:`~elastoquincke.numerics.stepper.PaperStepper` (Appendix A: the
+tension of eq. fila_T from r^k, then one coupled backward-Euler solve of eqs. fila_pos,
+num_bc_s0_1, num_fix_tangent, BC_s1_r, num_force_free, num_torque_free_dis and num_PQ3), but the
+whole step is one numba kernel (:mod:`._paper_kernels`): tension solve by a tridiagonal sweep,
+assembly straight into row-band storage of the fixed sparsity pattern, and banded Gaussian
+elimination with partial pivoting that follows the actual fill (:mod:`.banded`). At N = 201 this is
+~20× cheaper than the NumPy/SciPy reference; see ``benchmarks/step_cost.py``.
+
+The trajectory agrees with ``PaperStepper`` to round-off amplified by the conditioning of the
+coupled system (about 1e-12 after 1000 steps at N = 201; ``tests/test_fast_stepper.py``), and a
+step depends on nothing but its :class:`~elastoquincke.numerics.stepper.State`, so checkpoint and
+resume are exact.
+
+If numba cannot be imported, or compiling the kernels fails, :func:`load_kernels` returns None and
+:func:`elastoquincke.numerics.stepper.make_stepper` falls back to ``PaperStepper`` with a one-time
+warning on the ``elastoquincke.numerics`` logger.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+
+import numpy as np
+
+from ..params import Numerics, Params
+from ..physics import quincke
+from .banded import pattern_extents
+from .stepper import N_PARTICLE, PaperStepper, State
+
+__all__ = ["FastPaperStepper", "load_kernels", "compile_time"]
+
+_KERNELS = None
+_COMPILE_S: float | None = None
+_FAILED: str | None = None
+#: Pivoting threshold of the coupled solve: 1.0 is ordinary partial pivoting.
+PIVOT_TAU = 1.0
+
+
+def load_kernels():
+    """The compiled kernel module, or None (reason in the one-time warning) when it is unusable.
+
+    The first call in a process compiles the kernels, or loads them from numba's on-disk cache, and
+    runs them once on a small problem; :func:`compile_time` says how long that took.
+    """
+    global _KERNELS, _COMPILE_S, _FAILED
+    if _KERNELS is not None or _FAILED is not None:
+        return _KERNELS
+    from ._jit import warn_once
+
+    t0 = time.perf_counter()
+    try:
+        mod = importlib.import_module("elastoquincke.numerics._paper_kernels")
+        if not mod.HAVE_NUMBA:
+            raise ImportError("No module named 'numba'")
+        # compile (or load from cache) and check on a tiny problem
+        p = Params(E=1.5, mu=635.0, alpha=0.3)
+        st = FastPaperStepper(p, Numerics(n=11, dt=1e-3, t_end=1.0), _kernels=mod)
+        s0 = st.initial_state()
+        s1 = st.step(s0)
+        st.diagnostics(s1)
+        if not np.isfinite(s1.r).all():
+            raise FloatingPointError("the compiled step gave non-finite numbers on a test problem")
+    except Exception as exc:  # ImportError, numba errors, anything from compilation
+        _FAILED = f"{type(exc).__name__}: {exc}"
+        warn_once(
+            "numba-fallback",
+            "elastoquincke: the compiled (numba) fast path is unavailable "
+            f"({_FAILED}); using the NumPy/SciPy reference stepper, about 20x slower. "
+            "Install numba from PyPI (pip install numba) to get the fast path.",
+        )
+        return None
+    _COMPILE_S = time.perf_counter() - t0
+    _KERNELS = mod
+    return mod
+
+
+def compile_time() -> float | None:
+    """Seconds the first :func:`load_kernels` of this process took (compile or cache load)."""
+    return _COMPILE_S
+
+
+class FastPaperStepper(PaperStepper):
+    """The Appendix A scheme as one compiled kernel per step (numba); drop-in for PaperStepper."""
+
+    backend = "numba"
+
+    def __init__(self, params: Params, numerics: Numerics, *, _kernels=None):
+        self._k = _kernels if _kernels is not None else load_kernels()
+        if self._k is None:
+            raise RuntimeError("the numba kernels are unavailable; use PaperStepper")
+        super().__init__(params, numerics)
+        self._setup_fast()
+
+    def _setup_fast(self) -> None:
+        k = self._k
+        g, p = self.grid, self.params
+        n, h = g.n, g.h
+        nu = self.n_unknowns
+        SS = np.zeros((4, n), dtype=np.int64)
+        SW = np.zeros((4, n, 6))
+        for d, st in enumerate((g.d1, g.d2, g.d3, g.d4)):
+            if st.width != d + 3:  # the kernels assume widths 3, 4, 5, 6
+                raise ValueError(f"unexpected width {st.width} of the order-{d + 1} stencil")
+            SS[d] = st.start
+            SW[d, :, : st.width] = st.weights
+        self._SS, self._SW = SS, SW
+        # boundary weights, exactly as PaperStepper._boundary_entries computes them
+        al, s3 = p.alpha, h**3
+        bw = np.zeros(k.BW_SIZE)
+
+        def padded(row, m):  # weights of a base stencil over nodes 0..m-1
+            out = np.zeros(m)
+            out[row[0]] = row[1]
+            return out
+
+        w1 = padded(self._d1_0, 5)
+        w2 = padded(self._d2_0, 5)
+        w3 = padded(self._d3_0, 5)
+        bw[0:5] = (w2 - al * w3) * s3
+        bw[5:10] = w1
+        bw[10:15] = w3
+        sb = h / max(al, h)
+        n1, w1b = self._d1_0
+        if not np.array_equal(n1, np.arange(3)):
+            raise ValueError("the base D1 stencil must use nodes 0, 1, 2")
+        wpos = -al * w1b * sb + np.where(n1 == 0, sb, 0.0)
+        bw[15:18] = wpos
+        bw[18:21] = w1b
+        m2, w2e = self._d2_1
+        m3, w3e = self._d3_1
+        if not (np.array_equal(m2, np.arange(n - 4, n)) and np.array_equal(m3, np.arange(n - 5, n))):
+            raise ValueError("unexpected free-end stencils")
+        bw[21:25] = w2e * h**2
+        bw[25:30] = w3e * h**3
+        self._bw = bw
+        self._prm = np.array(
+            [h, self.dt, p.mu, p.c, p.beta_p, p.kappa, p.eta, p.E, al, -p.translational_drag * s3,
+             sb, self.scale_pde, PIVOT_TAU]
+        )
+        # sparsity pattern of PaperStepper with the rows moved to the fast ordering
+        rows = np.concatenate([self._pde_rows, self._bnd_rows])
+        cols = np.concatenate([self._pde_cols, self._bnd_cols])
+        last = 9 + 2 * (n - 4)
+        remap = np.arange(nu)
+        remap[:9] = k.ROW_OF
+        remap[last : last + 4] = [last + 2, last + 3, last, last + 1]
+        kl, ku, ext0, lastrow = pattern_extents(remap[rows], cols, nu)
+        self._kl_fast, self._ku_fast = kl, ku
+        self._ext0, self._lastrow = ext0, lastrow
+        self._M = np.zeros((nu, 2 * kl + ku + 1))
+        self._ext = np.zeros(nu, dtype=np.int64)
+        self._work = np.zeros(3 * n + nu + 2 * n)
+        self.last_swaps = 0
+
+    def step(self, st: State) -> State:
+        """Advance one time step (the scheme of :class:`PaperStepper`, compiled)."""
+        u, T, self.last_swaps = self._k.paper_step(
+            st.r, st.U, st.x_p, st.theta, st.theta_prev, st.P_Q, st.P_3, self._prm, self._SS,
+            self._SW, self._bw, self._ext0, self._lastrow, self._kl_fast, self._M, self._ext,
+            self._work,
+        )
+        dt = self.dt
+        om = float(u[2])
+        U = u[:2]
+        return State(
+            t=(st.step + 1) * dt,
+            step=st.step + 1,
+            theta=st.theta + dt * om,
+            theta_prev=st.theta,
+            P_Q=float(u[3]),
+            P_3=float(u[4]),
+            omega=om,
+            x_p=np.array((st.x_p[0] + dt * U[0], st.x_p[1] + dt * U[1])),
+            U=U,
+            r=u[N_PARTICLE:].reshape(-1, 2),
+            tension=T,
+            theta_check=2.0 * st.theta - st.theta_prev,
+        )
+
+    def diagnostics(self, st: State) -> dict[str, float]:
+        """As :meth:`PaperStepper.diagnostics`, in one compiled pass over the filament."""
+        p = self.params
+        el, err = self._k.paper_diagnostics(st.r, self._SS, self._SW, st.theta_check, p.alpha)
+        return {
+            "torque_elastic": el,
+            "torque_electric": quincke.electric_torque(p, st.theta_check, st.P_Q, st.P_3),
+            "torque_hydro": -p.eta * st.omega,
+            "tension_base": float(st.tension[0]),
+            "inextensibility_error": err,
+        }

@@ -1,0 +1,11 @@
+"""Beyond the paper: exact linear stability and continuation of the full discretised model.
+
+* :mod:`.dae` — the semi-discrete model as a DAE ``M q̇ = F(q)`` (lab and co-rotating frames);
+* :mod:`.linear` — generalised eigenvalues of its linearisation about the stationary state, the
+  exact μ̄_cri1 (registered as model ``"exact"`` of :data:`elastoquincke.theory.dispersion.CRITICAL_MODELS`);
+* :mod:`.stepmap` — linearisation of the simulator's own time step (:class:`PaperStepper`);
+* :mod:`.spinning` — steady spinning as a relative equilibrium, its stability and continuation;
+* :mod:`.periodic` — self-oscillation as a periodic orbit (shooting), Floquet multipliers;
+* :mod:`.continuation` — pseudo-arclength continuation;
+* :mod:`.minimal` — the same tools for the two-rod minimal model.
+"""
