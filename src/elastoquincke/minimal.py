@@ -463,9 +463,11 @@ def find_mu_cri2(
     """Bisection for μ̆_cri2, where the wiggling limit cycle gives way to steady spinning.
 
     ``lo`` must end oscillating and ``hi`` spinning (checked). With ``initial="paper"`` this is the
-    paper's μ̆_cri2 (≈ 4300); with ``initial="spinning"`` each run starts on the stable spinning state
-    of its μ̆ and the bisection instead finds where spinning stops being reached — the lower end of the
-    hysteresis loop (the fold μ̆_sn, where the spinning state disappears, see docs/minimal.md).
+    paper's μ̆_cri2 (≈ 4300; we find 4394.02); with ``initial="spinning"`` each run starts on the
+    stable spinning state of its μ̆ (below the fold, where there is none, on the fold's state with the
+    dipole rescaled by η̄) and the bisection instead finds where steady spinning stops persisting —
+    the lower end of the hysteresis loop, by simulation, to compare with the fold μ̆_sn of
+    :func:`elastoquincke.theory.minimal_lsa.spinning_fold` (docs/minimal.md).
     ``sim_kwargs`` go to :func:`simulate_minimal` (e.g. ``eps_P``, ``rtol``); ``**kw`` to Params.
     """
     sk = dict(sim_kwargs or {})
@@ -475,21 +477,28 @@ def find_mu_cri2(
         raise ParameterError(f"hi ({hi:g}) must be > lo ({lo:g})")
     mk = lambda m: Params(E=E, mu=m, alpha=alpha, **kw)  # noqa: E731
     if initial == "spinning":
-        from .theory.minimal_lsa import spinning_fold
+        from .theory.minimal_lsa import spinning_fold, spinning_state
 
         fold = spinning_fold(E, alpha, **kw)
         if fold is None:
             raise ParameterError("no spinning state exists for these parameters")
+        fold_eta = Params(E=E, mu=fold.mu, alpha=alpha, **kw).eta
 
         def run(m):
-            if m < fold.mu:
-                return "no spinning state"
-            return regime_at(mk(m), t_end=t_end, initial="spinning", **sk)
+            p = mk(m)
+            st = spinning_state(p)
+            if st is not None:
+                init: Any = "spinning"
+            else:  # below the fold: start from the fold's spinning state, dipole rescaled by η̄
+                b = fold.body_state(0.0)
+                sc = p.eta / fold_eta
+                init = {"theta": 0.0, "theta1": b["theta1"], "P_Q": sc * b["P_Q"], "P_3": sc * b["P_3"]}
+            return regime_at(p, t_end=t_end, initial=init, **sk)
     else:
         run = lambda m: regime_at(mk(m), t_end=t_end, initial=initial, **sk)  # noqa: E731
     r_lo, r_hi = run(lo), run(hi)
     n = 2
-    good_lo = ("oscillating", "no spinning state") if initial == "spinning" else ("oscillating",)
+    good_lo = ("oscillating",)
     if r_lo not in good_lo or r_hi != "spinning":
         raise ParameterError(
             f"bracket [{lo:g}, {hi:g}] does not straddle mu_cri2: got {r_lo!r} at lo and {r_hi!r} at hi")

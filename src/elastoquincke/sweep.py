@@ -86,6 +86,8 @@ __all__ = [
     "gridded",
     "decimate_indices",
     "DEFAULT_SERIES_SAMPLES",
+    "default_cache_dir",
+    "canonical",
 ]
 
 log = logging.getLogger(__name__)
@@ -166,6 +168,19 @@ def _canon(name: str, value: Any) -> Any:
     if not math.isfinite(v):
         raise ParameterError(f"{name} must be finite, got {value!r}")
     return float(f"{v:.12g}")
+
+
+def canonical(name: str, value: Any) -> Any:
+    """The canonical value of a parameter as it appears in keys, files and tables."""
+    return _canon(name, value)
+
+
+def default_cache_dir() -> Path:
+    """``$ELASTOQUINCKE_CACHE`` if set, else ``~/.cache/elastoquincke``."""
+    env = os.environ.get("ELASTOQUINCKE_CACHE")
+    if env:
+        return Path(env).expanduser()
+    return Path.home() / ".cache" / "elastoquincke"
 
 
 def _fmt(v: float) -> str:
@@ -453,6 +468,9 @@ def _worker_init() -> None:
         if os.getppid() != parent:  # pragma: no cover - the driver died before prctl
             os._exit(1)
     signal.signal(signal.SIGTERM, _on_sigterm)
+    # the driver reports failed points; keep the workers' own warnings off the progress bar
+    logging.getLogger("elastoquincke").addHandler(logging.NullHandler())
+    logging.getLogger("elastoquincke").propagate = False
     # a Ctrl-C goes to the whole process group: let the simulator turn it into a clean interruption
     signal.signal(signal.SIGINT, signal.default_int_handler)
 
@@ -478,10 +496,7 @@ def _point_lock(store: Store, key: str):
             pass
         yield waited
     finally:
-        try:
-            path.unlink()
-        except OSError:
-            pass
+        # the (empty) lock file stays: removing it could let two processes lock different inodes
         fh.close()
 
 
@@ -502,7 +517,7 @@ def _run_full(point: Point, partial: Path):
     global _IN_SIMULATION
     from .simulation import resume, simulate
 
-    if partial.exists():
+    if _partial_exists(partial):
         try:
             from .io import load_state, read_run_attrs
 
@@ -520,12 +535,31 @@ def _run_full(point: Point, partial: Path):
             raise
         except Exception as exc:
             log.warning("cannot continue %s (%s): starting the point again", partial, exc)
-            partial.unlink(missing_ok=True)
+            _remove_partial(partial)
     _IN_SIMULATION = True
     try:
         return simulate(point.params, point.numerics, out=partial)
     finally:
         _IN_SIMULATION = False
+
+
+def _parts(partial: Path) -> Path:
+    return partial.with_name(partial.name + ".parts")
+
+
+def _partial_exists(partial: Path) -> bool:
+    """A run in progress: its file, or the part files the simulator streams before merging them."""
+    parts = _parts(partial)
+    return partial.exists() or (parts.is_dir() and any(parts.glob("part-*.nc")))
+
+
+def _remove_partial(partial: Path, *, keep_file: bool = False) -> None:
+    import shutil
+
+    if not keep_file:
+        partial.unlink(missing_ok=True)
+    shutil.rmtree(_parts(partial), ignore_errors=True)
+    partial.with_name(partial.name + ".tmp").unlink(missing_ok=True)
 
 
 def _run_minimal(point: Point):
@@ -711,12 +745,11 @@ def _compute_locked(task: Mapping[str, Any], store: Store) -> dict[str, Any]:
             ds.to_netcdf(tmp, engine="h5netcdf")
             os.replace(tmp, run_path)
             has_run = True
-    elif partial.exists():
-        if keep_runs:
+    else:
+        if keep_runs and partial.exists():
             os.replace(partial, run_path)  # the run file first: a point file never names a missing run
             has_run = True
-        else:
-            partial.unlink()
+        _remove_partial(partial)
     row = record_point(store, task, status=status, run_status=run_status, message=message, summary=summary,
                        ds=ds, run_id=run_id, wall_time=wall, has_run=has_run, extra=extra)
     if _STOP_REQUESTED:  # pragma: no cover - finished the point, then honour the SIGTERM
@@ -798,9 +831,14 @@ class SweepRunner:
             self._client.close()
         self._client = None
 
-    def _abandon_pool(self) -> None:
+    def _abandon_pool(self, terminate: bool = False) -> None:
+        """Drop the pool; with ``terminate`` its workers get SIGTERM (they checkpoint and exit)."""
         if self._pool is not None:
+            procs = list(getattr(self._pool, "_processes", {}).values()) if terminate else []
             self._pool.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                with contextlib.suppress(Exception):
+                    p.terminate()
             self._pool = None
 
     def _get_pool(self):
@@ -874,7 +912,7 @@ class SweepRunner:
                             except Exception as exc:
                                 yield t, exc
                 except BaseException:
-                    self._abandon_pool()
+                    self._abandon_pool(terminate=True)
                     raise
                 if broken:
                     log.warning("a worker process died; restarting the pool for %d point(s)", len(queue))
@@ -1021,7 +1059,7 @@ def run_points(
             if row["status"] == "failed":
                 stats.failed += 1
                 n_failed_now += 1
-                log.warning("point %s failed: %s", key, row["message"])
+                log.info("point %s failed: %s", key, row["message"])
             if bar is not None:
                 bar.update(1)
                 if n_failed_now:

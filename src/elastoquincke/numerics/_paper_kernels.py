@@ -40,8 +40,8 @@ __all__ = ["HAVE_NUMBA", "paper_step", "paper_diagnostics", "PRM", "BW", "ROW_OF
 PRM = ("h", "dt", "mu", "c", "beta_p", "kappa", "eta", "E", "alpha", "drag", "sb", "sc", "tau")
 #: layout of the boundary-weight vector ``bw`` (offset, length)
 BW = {"wt": (0, 5), "w1f": (5, 5), "w3f": (10, 5), "wpos": (15, 3), "w1b": (18, 3), "w2e": (21, 4),
-      "w3e": (25, 5)}
-BW_SIZE = 30
+      "w3e": (25, 5), "w1c": (30, 5), "w2c": (35, 5), "w4c": (40, 5)}
+BW_SIZE = 45
 #: position of PaperStepper's rows 0..8 in the fast ordering
 ROW_OF = (0, 1, 8, 6, 7, 2, 3, 4, 5)
 
@@ -117,26 +117,35 @@ def paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow,
     row interchanges. ``M`` (2N+5, W), ``ext`` (2N+5,) and ``work`` (3N + 2N+5 + 2N,) are scratch."""
     n = r.shape[0]
     nu = 2 * n + 5
-    h, dt, mu, c = prm[0], prm[1], prm[2], prm[3]
-    kap, eta, E, al = prm[5], prm[6], prm[7], prm[8]
-    drag, sb, sc, tau = prm[9], prm[10], prm[11], prm[12]
     T = np.empty(n)
     u = np.empty(nu)
     tri = work[: 3 * n].reshape(3, n)
     b = work[3 * n : 3 * n + nu]
     t_int = work[3 * n + nu : 3 * n + nu + 2 * n].reshape(n, 2)
     tension_solve(r, U, prm, SS, SW, T, t_int, tri)
-
-    M[:, :] = 0.0
+    paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl, M, b)
     for i in range(nu):
         ext[i] = ext0[i]
+    swaps = band_solve(M, b, kl, ext, lastrow, prm[12], u)
+    return u, T, swaps
+
+
+@njit
+def paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl, M, b):
+    # pragma: no cover - compiled
+    """The coupled system of step 2 in row-band storage ``M`` (rows in the order of the module
+    docstring) and its right-hand side ``b``, given the new tension ``T`` and the tangents r_s^k
+    (``t_int``, from :func:`tension_solve`)."""
+    n = r.shape[0]
+    h, dt, mu, c = prm[0], prm[1], prm[2], prm[3]
+    kap, eta, E = prm[5], prm[6], prm[7]
+    drag, sb, sc = prm[9], prm[10], prm[11]
+    M[:, :] = 0.0
     # ---- eq. fila_pos at the interior nodes (backward Euler, tension implicit in r^{k+1}) -------
     mdt = mu / dt
-    ih = 1.0 / h
-    w1c = (0.0, -0.5 * ih, 0.0, 0.5 * ih, 0.0)
-    w2c = (0.0, ih * ih, -2.0 * ih * ih, ih * ih, 0.0)
-    ih4 = ih**4
-    w4c = (ih4, -4.0 * ih4, 6.0 * ih4, -4.0 * ih4, ih4)
+    w1c = bw[30:35]  # centred D1, D2, D4 weights of PaperStepper (offsets -2..2)
+    w2c = bw[35:40]
+    w4c = bw[40:45]
     for j in range(2, n - 2):
         ty = t_int[j, 0]
         tz = t_int[j, 1]
@@ -225,8 +234,6 @@ def paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow,
         M[last + 3, cy + 1 - last - 3 + kl] += bw[21 + k]
     for i in range(4):
         b[last + i] = 0.0
-    swaps = band_solve(M, b, kl, ext, lastrow, tau, u)
-    return u, T, swaps
 
 
 @njit

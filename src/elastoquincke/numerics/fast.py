@@ -135,6 +135,7 @@ class FastPaperStepper(PaperStepper):
             raise ValueError("unexpected free-end stencils")
         bw[21:25] = w2e * h**2
         bw[25:30] = w3e * h**3
+        bw[30:35], bw[35:40], bw[40:45] = self._w1c, self._w2c, self._w4c
         self._bw = bw
         self._prm = np.array(
             [h, self.dt, p.mu, p.c, p.beta_p, p.kappa, p.eta, p.E, al, -p.translational_drag * s3,

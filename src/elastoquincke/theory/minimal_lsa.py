@@ -177,9 +177,19 @@ def _split_modes(vals, vecs, neutral, dipole):
     ad[i0] = -1.0
     i1 = int(np.argmax(ad))
     keep = [i for i in range(vals.size) if i not in (i0, i1)]
-    rest = vals[keep]
-    rest = rest[np.lexsort((-rest.imag, -rest.real))]
-    return rest, complex(vals[i0]), complex(vals[i1])
+    return _order(vals[keep]), complex(vals[i0]), complex(vals[i1])
+
+
+def _order(v: np.ndarray) -> np.ndarray:
+    """The pair in a canonical order: a complex-conjugate pair as (σ_r + i|σ_i|, σ_r − i|σ_i|) with
+    the two made exact conjugates; a real pair by decreasing value."""
+    v = np.asarray(v, dtype=complex)
+    scale = max(float(np.abs(v).max()), 1e-300)
+    if v.size == 2 and abs(v[0] - np.conj(v[1])) <= 1e-7 * scale and abs(v[0].imag) > 1e-9 * scale:
+        r, i = 0.5 * (v[0].real + v[1].real), 0.5 * (abs(v[0].imag) + abs(v[1].imag))
+        return np.array([complex(r, i), complex(r, -i)])
+    out = v.real.astype(complex) if np.all(np.abs(v.imag) <= 1e-12 * scale) else v
+    return out[np.argsort(-out.real, kind="stable")]
 
 
 @dataclass(frozen=True)
@@ -233,8 +243,7 @@ def growth_rates(params: Params, method: str = "closed") -> np.ndarray:
     ``"jacobian"`` (numerical Jacobian of our right-hand side).
     """
     if method == "closed":
-        v = np.array(sigma_closed_form(params))
-        return v[np.lexsort((-v.imag, -v.real))]
+        return _order(np.array(sigma_closed_form(params)))
     if method == "pencil":
         return normal_mode_eigenvalues(params).growth
     if method == "jacobian":
