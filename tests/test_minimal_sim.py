@@ -139,27 +139,29 @@ def test_limit_cycle_same_with_two_integrators(cycle_run):
 
 
 def test_supercritical_hopf_amplitude_squared_linear():
-    # Hopf at μ̆_cri1 is supercritical: A² = s (μ̆ − μ̆₀) with μ̆₀ = μ̆_cri1 (LSA) to 0.1 % and a
-    # straight line (R² > 0.999) for μ̆ − μ̆_cri1 = 50 … 150 (the O(δ²) correction is ~4 % at 100).
-    d = np.array([50.0, 100.0, 150.0])
+    # Hopf at μ̆_cri1 is supercritical (Stuart–Landau): A² = b δ + c δ² + …, δ = μ̆ − μ̆_cri1, with
+    # b > 0 and no offset. Fit a + b δ + c δ² to δ = 25, 50, 100, 150: the zero of A² lies at
+    # μ̆_cri1 (LSA) within 1 (measured 0.16), the curvature is small (|c| 150 < 0.15 b; measured
+    # 0.10 b) and the three smallest δ lie on a straight line (R² > 0.999; measured 0.9998).
+    d = np.array([25.0, 50.0, 100.0, 150.0])
     A2 = []
     for di in d:
         p = P(MU_CRI1 + di)
         sr = lsa.leading_growth_rate(p).real
         # start near the cycle (bent rods, θ₁ amplitude ≈ 0.047 √δ) to shorten the transient
-        pq, p3 = -p.kappa * p.eta * p.E * 0.0, -p.kappa * p.eta * p.E
-        init = {"theta": 0.0, "theta1": 0.047 * math.sqrt(di), "P_Q": pq, "P_3": p3}
+        init = {"theta": 0.0, "theta1": 0.047 * math.sqrt(di), "P_Q": 0.0, "P_3": -p.kappa * p.eta * p.E}
         r = simulate_minimal(p, t_end=7.0 / sr, initial=init, save_every=0.1)
         m = cycle_metrics(r.dataset, frac=0.1)
-        assert m["period_spread"] < 1e-4
+        assert m["period_spread"] < 1e-4  # converged limit cycle
         A2.append(m["omega_amplitude"] ** 2)
     A2 = np.array(A2)
-    slope, icpt = np.polyfit(MU_CRI1 + d, A2, 1)
-    mu0 = -icpt / slope
-    assert slope > 0
-    assert mu0 == pytest.approx(MU_CRI1, rel=1e-3)
-    resid = A2 - (slope * (MU_CRI1 + d) + icpt)
-    assert 1 - np.sum(resid**2) / np.sum((A2 - A2.mean()) ** 2) > 0.999
+    c, b, a = np.polyfit(d, A2, 2)
+    assert b > 0
+    assert abs(a / b) < 1.0
+    assert abs(c) * 150 < 0.15 * b
+    slope, icpt = np.polyfit(d[:3], A2[:3], 1)
+    resid = A2[:3] - (slope * d[:3] + icpt)
+    assert 1 - np.sum(resid**2) / np.sum((A2[:3] - A2[:3].mean()) ** 2) > 0.999
 
 
 def test_fit_linear_mode_on_a_synthetic_signal():
