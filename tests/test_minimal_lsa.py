@@ -9,8 +9,15 @@ from elastoquincke.params import ParameterError, Params
 from elastoquincke.physics import minimal as phys
 from elastoquincke.theory import minimal_lsa as lsa
 
-CASES = [(1.5, 0.3, 200.0), (1.5, 0.3, 1000.0), (1.5, 0.3, 2514.0), (1.5, 0.3, 3000.0),
-         (2.0, 0.1, 700.0), (1.2, 0.6, 5e4), (0.8, 0.3, 3000.0)]
+CASES = [
+    (1.5, 0.3, 200.0),
+    (1.5, 0.3, 1000.0),
+    (1.5, 0.3, 2514.0),
+    (1.5, 0.3, 3000.0),
+    (2.0, 0.1, 700.0),
+    (1.2, 0.6, 5e4),
+    (0.8, 0.3, 3000.0),
+]
 
 
 @pytest.mark.parametrize("E,alpha,mu", CASES)

@@ -40,18 +40,37 @@ def _printed_forces(th, th1, Om, Om1, Uy, Uz, A, ell):
     """F₁^hydro, Γ₁^hydro|P, F₂^hydro, Γ₂^hydro|J₁ of §5 with 2πμ/c = 1 (so (μ̆/c)/4 per 2πμℓ/c)."""
     ct, st = math.cos(th), math.sin(th)
     ph = th + th1
-    F1 = ell * np.array([
-        2 * Om * (2 * A + ell) * ct + Uy * math.cos(2 * th) + 3 * Uy + Uz * math.sin(2 * th),
-        2 * Om * (2 * A + ell) * st + Uy * math.sin(2 * th) - Uz * math.cos(2 * th) + 3 * Uz])
-    G1 = (2 * ell / 3) * (2 * Om * (3 * A**2 + 3 * A * ell + ell**2) + 3 * Uy * (2 * A + ell) * ct
-                         + 3 * Uz * (2 * A + ell) * st)
-    F2 = ell * np.array([
-        Om * (A + ell) * math.cos(th + 2 * th1) + 3 * Om * (A + ell) * ct + 2 * ell * (Om + Om1) * math.cos(ph)
-        + Uy * math.cos(2 * ph) + 3 * Uy + Uz * math.sin(2 * ph),
-        Om * (A + ell) * math.sin(th + 2 * th1) + 3 * Om * (A + ell) * st + 2 * ell * (Om + Om1) * math.sin(ph)
-        + Uy * math.sin(2 * ph) - Uz * math.cos(2 * ph) + 3 * Uz])
-    G2 = (2 * ell**2 / 3) * (3 * Om * (A + ell) * math.cos(th1) + 2 * ell * (Om + Om1)
-                            + 3 * Uy * math.cos(ph) + 3 * Uz * math.sin(ph))
+    F1 = ell * np.array(
+        [
+            2 * Om * (2 * A + ell) * ct + Uy * math.cos(2 * th) + 3 * Uy + Uz * math.sin(2 * th),
+            2 * Om * (2 * A + ell) * st + Uy * math.sin(2 * th) - Uz * math.cos(2 * th) + 3 * Uz,
+        ]
+    )
+    G1 = (2 * ell / 3) * (
+        2 * Om * (3 * A**2 + 3 * A * ell + ell**2) + 3 * Uy * (2 * A + ell) * ct + 3 * Uz * (2 * A + ell) * st
+    )
+    F2 = ell * np.array(
+        [
+            Om * (A + ell) * math.cos(th + 2 * th1)
+            + 3 * Om * (A + ell) * ct
+            + 2 * ell * (Om + Om1) * math.cos(ph)
+            + Uy * math.cos(2 * ph)
+            + 3 * Uy
+            + Uz * math.sin(2 * ph),
+            Om * (A + ell) * math.sin(th + 2 * th1)
+            + 3 * Om * (A + ell) * st
+            + 2 * ell * (Om + Om1) * math.sin(ph)
+            + Uy * math.sin(2 * ph)
+            - Uz * math.cos(2 * ph)
+            + 3 * Uz,
+        ]
+    )
+    G2 = (2 * ell**2 / 3) * (
+        3 * Om * (A + ell) * math.cos(th1)
+        + 2 * ell * (Om + Om1)
+        + 3 * Uy * math.cos(ph)
+        + 3 * Uz * math.sin(ph)
+    )
     return F1, G1, F2, G2
 
 

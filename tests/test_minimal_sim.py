@@ -37,13 +37,43 @@ def cycle_run():
 def test_dataset_layout_and_netcdf(cycle_run, tmp_path):
     ds = cycle_run.dataset
     assert cycle_run.status == "completed"
-    for v in ("omega", "theta", "omega1", "theta1", "y_p", "z_p", "U_y", "U_z", "P_Q", "P_3",
-              "torque_electric", "torque_hydro", "torque_elastic"):
+    for v in (
+        "omega",
+        "theta",
+        "omega1",
+        "theta1",
+        "y_p",
+        "z_p",
+        "U_y",
+        "U_z",
+        "P_Q",
+        "P_3",
+        "torque_electric",
+        "torque_hydro",
+        "torque_elastic",
+    ):
         assert v in ds and ds[v].dims == ("t",)
         assert ds[v].attrs["units"] == "1" and ds[v].attrs["long_name"]
     assert ds.attrs["model"] == "minimal" and ds.attrs["elastoquincke_version"] == __version__
-    for k in ("E", "mu", "alpha", "eps", "R", "S", "beta_p", "filament", "kappa", "c", "eta", "status",
-              "message", "t_end", "method", "rtol", "atol"):
+    for k in (
+        "E",
+        "mu",
+        "alpha",
+        "eps",
+        "R",
+        "S",
+        "beta_p",
+        "filament",
+        "kappa",
+        "c",
+        "eta",
+        "status",
+        "message",
+        "t_end",
+        "method",
+        "rtol",
+        "atol",
+    ):
         assert k in ds.attrs
     assert ds.attrs["eta"] == pytest.approx(ALPHA**3 * 3000.0)
     t = ds["t"].values
@@ -66,12 +96,19 @@ def test_dataset_layout_and_netcdf(cycle_run, tmp_path):
 def test_bad_input_names_the_parameter():
     p = P(3000.0)
     for kw, name in [
-        (dict(t_end=0.0), "t_end"), (dict(t_end=math.inf), "t_end"), (dict(t_end=math.nan), "t_end"),
-        (dict(t_end=10.0, save_every=20.0), "save_every"), (dict(t_end=10.0, method="Euler"), "method"),
-        (dict(t_end=10.0, rtol=0.0), "rtol"), (dict(t_end=10.0, rtol=2.0), "rtol"),
-        (dict(t_end=10.0, atol=-1.0), "atol"), (dict(t_end=10.0, theta0=math.nan), "theta0"),
-        (dict(t_end=10.0, initial="sideways"), "initial"), (dict(t_end=10.0, initial=[1.0, 2.0]), "initial"),
-        (dict(t_end=10.0, initial={"theta": 0.0}), "theta1"), (dict(t_end=10.0, max_step=0.0), "max_step"),
+        (dict(t_end=0.0), "t_end"),
+        (dict(t_end=math.inf), "t_end"),
+        (dict(t_end=math.nan), "t_end"),
+        (dict(t_end=10.0, save_every=20.0), "save_every"),
+        (dict(t_end=10.0, method="Euler"), "method"),
+        (dict(t_end=10.0, rtol=0.0), "rtol"),
+        (dict(t_end=10.0, rtol=2.0), "rtol"),
+        (dict(t_end=10.0, atol=-1.0), "atol"),
+        (dict(t_end=10.0, theta0=math.nan), "theta0"),
+        (dict(t_end=10.0, initial="sideways"), "initial"),
+        (dict(t_end=10.0, initial=[1.0, 2.0]), "initial"),
+        (dict(t_end=10.0, initial={"theta": 0.0}), "theta1"),
+        (dict(t_end=10.0, max_step=0.0), "max_step"),
     ]:
         with pytest.raises(ParameterError, match=name):
             simulate_minimal(p, **kw)

@@ -384,6 +384,12 @@ def save_state(grp, state) -> None:
             grp.create_variable("tension", ("node",), float)
         grp.variables["r"][:] = state.r
         grp.variables["tension"][:] = state.tension
+    history = getattr(state, "history", None)
+    if history is not None:  # multistep schemes (scheme="bdf2"): what they need of step k-1
+        if "history" not in grp.variables:
+            grp.dimensions["n_history"] = history.size
+            grp.create_variable("history", ("n_history",), float)
+        grp.variables["history"][:] = history
 
 
 def _state_from_group(grp):
@@ -405,6 +411,8 @@ def _state_from_group(grp):
     if "r" in grp.variables:
         st.r = np.array(grp.variables["r"][:], dtype=float)
         st.tension = np.array(grp.variables["tension"][:], dtype=float)
+    if "history" in grp.variables:
+        st.history = np.array(grp.variables["history"][:], dtype=float)
     return st
 
 

@@ -112,7 +112,9 @@ def _initial_state(params: Params, initial, theta0: float, eps_P: float) -> tupl
         return np.array([theta0, 0.0, pq, p3, 0.0, 0.0]), "paper"
     if isinstance(initial, str):
         if initial != "spinning":
-            raise ParameterError(f"initial must be 'paper', 'spinning', a mapping or a Dataset; got {initial!r}")
+            raise ParameterError(
+                f"initial must be 'paper', 'spinning', a mapping or a Dataset; got {initial!r}"
+            )
         from .theory.minimal_lsa import spinning_fold, spinning_state
 
         st = spinning_state(params)
@@ -126,8 +128,14 @@ def _initial_state(params: Params, initial, theta0: float, eps_P: float) -> tupl
         last = initial.isel(t=-1)
         eta_old = float(initial.attrs.get("eta", params.eta))
         scale = params.eta / eta_old if eta_old else 1.0
-        y = [float(last["theta"]), float(last["theta1"]), scale * float(last["P_Q"]),
-             scale * float(last["P_3"]), 0.0, 0.0]
+        y = [
+            float(last["theta"]),
+            float(last["theta1"]),
+            scale * float(last["P_Q"]),
+            scale * float(last["P_3"]),
+            0.0,
+            0.0,
+        ]
         return np.array(y), f"continued (mu={initial.attrs.get('mu', float('nan')):g}, P scaled by eta)"
     if isinstance(initial, Mapping):
         missing = [k for k in ("theta", "theta1", "P_Q", "P_3") if k not in initial]
@@ -139,9 +147,13 @@ def _initial_state(params: Params, initial, theta0: float, eps_P: float) -> tupl
     if isinstance(initial, (Sequence, np.ndarray)):
         arr = np.asarray(initial, dtype=float).ravel()
         if arr.size not in (4, 6) or not np.all(np.isfinite(arr)):
-            raise ParameterError("initial state must have 4 or 6 finite values (theta, theta1, P_Q, P_3[, y_p, z_p])")
+            raise ParameterError(
+                "initial state must have 4 or 6 finite values (theta, theta1, P_Q, P_3[, y_p, z_p])"
+            )
         return np.concatenate([arr, np.zeros(6 - arr.size)]), "given"
-    raise ParameterError(f"initial must be 'paper', 'spinning', a mapping or a Dataset; got {type(initial).__name__}")
+    raise ParameterError(
+        f"initial must be 'paper', 'spinning', a mapping or a Dataset; got {type(initial).__name__}"
+    )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -207,7 +219,9 @@ def simulate_minimal(
         max_step = _positive("max_step", max_step, "largest time step")
     n_out = int(math.floor(t_end / save_every + 1e-9)) + 1
     if n_out > 20_000_000:
-        raise ParameterError(f"save_every={save_every:g} gives {n_out} samples up to t_end={t_end:g}; use a larger one")
+        raise ParameterError(
+            f"save_every={save_every:g} gives {n_out} samples up to t_end={t_end:g}; use a larger one"
+        )
     y0, start = _initial_state(params, initial, theta0, eps_P)
 
     t_grid = save_every * np.arange(n_out)
@@ -243,15 +257,31 @@ def simulate_minimal(
 
     ds = _dataset(params, t_out, Y)
     ds.attrs.update(
-        {**{k: (int(v) if isinstance(v, bool) else v) for k, v in params.to_dict().items()}, **params.derived()}
+        {
+            **{k: (int(v) if isinstance(v, bool) else v) for k, v in params.to_dict().items()},
+            **params.derived(),
+        }
     )
     ds.attrs.update(
-        t_end=t_end, save_every=save_every, theta0=theta0, eps_P=eps_P, initial=start, method=method,
-        rtol=rtol, atol=atol, max_step=(max_step if max_step is not None else math.inf),
-        nfev=int(sol.nfev) if sol is not None else 0, model="minimal", elastoquincke_version=__version__,
-        status=status, message=message, title="elastoquincke run: two-rod minimal model (paper section 5)",
-        references=("L. Zhu and H. A. Stone, Harnessing elasticity to generate self-oscillation via an "
-                    "electrohydrodynamic instability, J. Fluid Mech."),
+        t_end=t_end,
+        save_every=save_every,
+        theta0=theta0,
+        eps_P=eps_P,
+        initial=start,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        max_step=(max_step if max_step is not None else math.inf),
+        nfev=int(sol.nfev) if sol is not None else 0,
+        model="minimal",
+        elastoquincke_version=__version__,
+        status=status,
+        message=message,
+        title="elastoquincke run: two-rod minimal model (paper section 5)",
+        references=(
+            "L. Zhu and H. A. Stone, Harnessing elasticity to generate self-oscillation via an "
+            "electrohydrodynamic instability, J. Fluid Mech."
+        ),
     )
     state = {k: float(v) for k, v in zip(phys.STATE_NAMES, Y[:, -1])}
     state["t"] = float(t_out[-1])
@@ -268,8 +298,18 @@ def _dataset(params: Params, t: np.ndarray, Y: np.ndarray) -> xr.Dataset:
         V = np.zeros((0, 4))
     tq = phys.torques(theta, V[:, 0], P_Q, P_3, params)
     data = {
-        "omega": V[:, 0], "theta": theta, "omega1": V[:, 1], "theta1": theta1, "y_p": y_p, "z_p": z_p,
-        "U_y": V[:, 2], "U_z": V[:, 3], "P_Q": P_Q, "P_3": P_3, **tq, "spring_moment": theta1,
+        "omega": V[:, 0],
+        "theta": theta,
+        "omega1": V[:, 1],
+        "theta1": theta1,
+        "y_p": y_p,
+        "z_p": z_p,
+        "U_y": V[:, 2],
+        "U_z": V[:, 3],
+        "P_Q": P_Q,
+        "P_3": P_3,
+        **tq,
+        "spring_moment": theta1,
     }
     meta = lambda k: {"units": "1", "long_name": _LONG_NAMES[k]}  # noqa: E731
     return xr.Dataset(
@@ -292,7 +332,7 @@ def _upward_crossings(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     i = i[(i >= 1) & (i + 2 < x.size)]
     out = []
     for j in i:
-        tt, xx = t[j - 1:j + 3], x[j - 1:j + 3]
+        tt, xx = t[j - 1 : j + 3], x[j - 1 : j + 3]
         coef = np.polyfit(tt - tt[1], xx, 3)
         roots = np.roots(coef)
         h = tt[2] - tt[1]
@@ -327,9 +367,11 @@ def cycle_metrics(ds: xr.Dataset, *, frac: float = 0.25, variable: str = "theta1
     t = w["t"].values
     x = w[variable].values
     tc = _upward_crossings(t, x - x.mean())
-    out = {"period": float(np.mean(np.diff(tc))) if tc.size >= 2 else math.nan,
-           "period_spread": float(np.ptp(np.diff(tc))) if tc.size >= 3 else math.nan,
-           "n_periods": int(max(tc.size - 1, 0))}
+    out = {
+        "period": float(np.mean(np.diff(tc))) if tc.size >= 2 else math.nan,
+        "period_spread": float(np.ptp(np.diff(tc))) if tc.size >= 3 else math.nan,
+        "n_periods": int(max(tc.size - 1, 0)),
+    }
     sel = (t >= tc[0]) & (t <= tc[-1]) if tc.size >= 2 else np.ones(t.size, bool)
     for name in ("omega", "omega1", "theta", "theta1"):
         v = w[name].values[sel]
@@ -361,8 +403,11 @@ def classify_minimal(ds: xr.Dataset, *, frac: float = 0.1) -> tuple[str, str]:
     if a2 < 1e-8:
         return "stationary", "Omega below 1e-8"
     if a2 < a1 * (1 - 1e-3):
-        return ("stationary", "Omega decaying") if a2 < 1e-2 * np.max(np.abs(ds["omega"].values)) else (
-            "undecided", "still decaying: run longer")
+        return (
+            ("stationary", "Omega decaying")
+            if a2 < 1e-2 * np.max(np.abs(ds["omega"].values))
+            else ("undecided", "still decaying: run longer")
+        )
     if a2 > a1 * (1 + 1e-3):
         return "undecided", "still growing: run longer"
     return "oscillating", "saturated oscillation of Omega and Omega1"
@@ -442,9 +487,15 @@ class Cri2Result:
         return 0.5 * (self.lo + self.hi)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"mu_cri2": self.mu_cri2, "mu_cri2_bracket": [self.lo, self.hi], "below": self.below,
-                "above": self.above, "initial": self.initial, "t_end": self.t_end,
-                "evaluations": self.evaluations}
+        return {
+            "mu_cri2": self.mu_cri2,
+            "mu_cri2_bracket": [self.lo, self.hi],
+            "below": self.below,
+            "above": self.above,
+            "initial": self.initial,
+            "t_end": self.t_end,
+            "evaluations": self.evaluations,
+        }
 
 
 def find_mu_cri2(
@@ -501,7 +552,8 @@ def find_mu_cri2(
     good_lo = ("oscillating",)
     if r_lo not in good_lo or r_hi != "spinning":
         raise ParameterError(
-            f"bracket [{lo:g}, {hi:g}] does not straddle mu_cri2: got {r_lo!r} at lo and {r_hi!r} at hi")
+            f"bracket [{lo:g}, {hi:g}] does not straddle mu_cri2: got {r_lo!r} at lo and {r_hi!r} at hi"
+        )
     below = r_lo
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
@@ -518,25 +570,33 @@ def find_mu_cri2(
     return Cri2Result(lo, hi, below, "spinning", initial, t_end, n)
 
 
-def diagram_point(E: float, alpha: float, mu: float, *, t_end: float | None = None,
-                  initial: Any = None, **kw) -> dict[str, Any]:
+def diagram_point(
+    E: float, alpha: float, mu: float, *, t_end: float | None = None, initial: Any = None, **kw
+) -> dict[str, Any]:
     """One point of Fig. 16a: regime and the magnitudes Ω^mag, Ω₁^mag (max |·| over the last 10 %)."""
     p = Params(E=E, mu=mu, alpha=alpha, **kw)
     te = recommended_t_end(p) if t_end is None else t_end
     res = simulate_minimal(p, t_end=te, save_every=0.1, initial=initial)
     w = _window(res.dataset, 0.1)
     regime, reason = classify_minimal(res.dataset)
-    return {"mu": mu, "regime": regime, "reason": reason, "t_end": te,
-            "omega_magnitude": float(np.max(np.abs(w["omega"].values))),
-            "omega1_magnitude": float(np.max(np.abs(w["omega1"].values))),
-            "omega_mean": float(w["omega"].mean()), "wall_time": res.wall_time}
+    return {
+        "mu": mu,
+        "regime": regime,
+        "reason": reason,
+        "t_end": te,
+        "omega_magnitude": float(np.max(np.abs(w["omega"].values))),
+        "omega1_magnitude": float(np.max(np.abs(w["omega1"].values))),
+        "omega_mean": float(w["omega"].mean()),
+        "wall_time": res.wall_time,
+    }
 
 
 # --------------------------------------------------------------------------------------------------
 # growth-rate fit of the linear phase (Fig. 16b, numerical symbols)
 # --------------------------------------------------------------------------------------------------
-def fit_linear_mode(ds: xr.Dataset, *, t_start: float, t_stop: float | None = None,
-                    variable: str = "omega") -> dict[str, float]:
+def fit_linear_mode(
+    ds: xr.Dataset, *, t_start: float, t_stop: float | None = None, variable: str = "omega"
+) -> dict[str, float]:
     """σ_r and σ_i from the parabola-refined maxima of ``variable`` in [t_start, t_stop].
 
     In the linear phase Ω(t) = Re(A e^{σt}) exactly (the neutral and the dipole modes do not enter Ω),
@@ -557,12 +617,18 @@ def fit_linear_mode(ds: xr.Dataset, *, t_start: float, t_stop: float | None = No
     tp = t[i] + u * h
     vp = x[i] - (d0 - d2) ** 2 / (8.0 * den)
     slope = np.polyfit(tp, np.log(vp), 1)[0]
-    return {"sigma_r": float(slope), "sigma_i": float(2 * math.pi / np.mean(np.diff(tp))),
-            "n_peaks": int(i.size), "t_first": float(tp[0]), "t_last": float(tp[-1])}
+    return {
+        "sigma_r": float(slope),
+        "sigma_i": float(2 * math.pi / np.mean(np.diff(tp))),
+        "n_peaks": int(i.size),
+        "t_first": float(tp[0]),
+        "t_last": float(tp[-1]),
+    }
 
 
-def simulated_growth_rate(params: Params, *, eps_P: float = 1e-6, periods: float = 25.0,
-                          t_relax: float | None = None) -> dict[str, float]:
+def simulated_growth_rate(
+    params: Params, *, eps_P: float = 1e-6, periods: float = 25.0, t_relax: float | None = None
+) -> dict[str, float]:
     """Simulate from a tiny kick and fit σ over ``periods`` oscillation periods after the dipole
     transient (t_relax, default 30/κ)."""
     from .theory.minimal_lsa import leading_growth_rate
@@ -586,8 +652,9 @@ def _diagram_worker(args):
     return diagram_point(E, alpha, mu, t_end=te, **kw)
 
 
-def compute_diagram(E: float, alpha: float, mus, *, fast: bool = False, workers: int = 2,
-                    progress: bool = True, **kw) -> tuple[list[dict[str, Any]], float]:
+def compute_diagram(
+    E: float, alpha: float, mus, *, fast: bool = False, workers: int = 2, progress: bool = True, **kw
+) -> tuple[list[dict[str, Any]], float]:
     """Run :func:`diagram_point` for every μ̆ (in parallel processes, tqdm progress on stderr)."""
     import sys
     from concurrent.futures import ProcessPoolExecutor
@@ -620,64 +687,92 @@ def diagram_dataset(E: float, alpha: float, points: list[dict[str, Any]], **kw) 
     ds = xr.Dataset(
         {
             "omega_magnitude": ("mu", [p["omega_magnitude"] for p in points], meta("max |Omega|, last 10 %")),
-            "omega1_magnitude": ("mu", [p["omega1_magnitude"] for p in points], meta("max |Omega1|, last 10 %")),
+            "omega1_magnitude": (
+                "mu",
+                [p["omega1_magnitude"] for p in points],
+                meta("max |Omega1|, last 10 %"),
+            ),
             "omega_mean": ("mu", [p["omega_mean"] for p in points], meta("mean Omega, last 10 %")),
             "t_end": ("mu", [p["t_end"] for p in points], meta("run length")),
             "regime": ("mu", np.array([p["regime"] for p in points], dtype=str)),
         },
         coords={"mu": ("mu", mu, meta("EEV number of the minimal model"))},
-        attrs={"E": E, "alpha": alpha, "model": "minimal", "elastoquincke_version": __version__,
-               **{k: v for k, v in kw.items()}},
+        attrs={
+            "E": E,
+            "alpha": alpha,
+            "model": "minimal",
+            "elastoquincke_version": __version__,
+            **{k: v for k, v in kw.items()},
+        },
     )
     return ds
 
 
-def plot_diagram(E: float, alpha: float, points: list[dict[str, Any]], path, *, ax=None, **kw):
-    """Fig. 16a: Ω^mag (diamonds) and Ω₁^mag (circles) versus μ̆, regimes shaded (wiggling blue,
-    spinning red), μ̆_cri1 from the LSA, and the spinning branch of the theory (stable solid, saddle
-    dashed) for comparison."""
+def plot_diagram(
+    E: float, alpha: float, points: list[dict[str, Any]], path, *, ax=None, mu_cri2: float | None = None, **kw
+):
+    """Fig. 16a: Ω^mag (diamonds, particle) and Ω₁^mag (circles, rod #2) versus μ̆, coloured by regime;
+    regimes shaded (wiggling blue, spinning red) with the boundaries μ̆_cri1 (LSA) and μ̆_cri2 (given,
+    or half-way between the last wiggling and the first spinning point); the spinning branch of the
+    theory (stable solid, saddle dashed) shows where spinning coexists with wiggling."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     from .theory.minimal_lsa import critical_mu1, spinning_branch
 
     own = ax is None
     if own:
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    mu = np.array([p["mu"] for p in points])
-    reg = [p["regime"] for p in points]
-    om = np.array([p["omega_magnitude"] for p in points])
-    om1 = np.array([p["omega1_magnitude"] for p in points])
+    mu = np.array([p["mu"] for p in points], dtype=float)
     order = np.argsort(mu)
-    mu, om, om1, reg = mu[order], om[order], om1[order], [reg[i] for i in order]
-    colors = {"stationary": "0.5", "oscillating": "tab:blue", "spinning": "tab:red", "undecided": "0.7"}
-    # shading: boundaries half-way between neighbours of different regimes
-    edges = [mu[0]] + [0.5 * (mu[i] + mu[i + 1]) for i in range(mu.size - 1)] + [mu[-1]]
-    for i, r in enumerate(reg):
-        if r in ("oscillating", "spinning"):
-            ax.axvspan(edges[i], edges[i + 1], color=colors[r], alpha=0.12, lw=0)
-    for r in colors:
-        m = np.array([x == r for x in reg])
-        if m.any():
-            ax.plot(mu[m], om[m], "D", ms=4, color=colors[r], label=f"$\\Omega^{{mag}}$ {r}")
-            ax.plot(mu[m], om1[m], "o", ms=4, mfc="none", color=colors[r], label=f"$\\Omega_1^{{mag}}$ {r}")
-    br = spinning_branch(E, alpha, **kw)
-    lo, hi = mu.min(), mu.max()
+    mu = mu[order]
+    reg = [points[i]["regime"] for i in order]
+    om = np.array([points[i]["omega_magnitude"] for i in order])
+    om1 = np.array([points[i]["omega1_magnitude"] for i in order])
+    lo, hi = float(mu.min()), float(mu.max())
+    colors = {"stationary": "0.35", "oscillating": "tab:blue", "spinning": "tab:red", "undecided": "0.75"}
+    c1 = critical_mu1(E, alpha, **kw)
+    if mu_cri2 is None:
+        osc = [m for m, r in zip(mu, reg) if r == "oscillating"]
+        spin = [m for m, r in zip(mu, reg) if r == "spinning" and (not osc or m > max(osc))]
+        mu_cri2 = 0.5 * (max(osc) + min(spin)) if osc and spin else math.nan
+    left = c1 if math.isfinite(c1) else lo
+    right = mu_cri2 if math.isfinite(mu_cri2) else hi
+    if any(r == "oscillating" for r in reg):
+        ax.axvspan(max(lo, left), min(hi, right), color="tab:blue", alpha=0.12, lw=0)
+    if any(r == "spinning" for r in reg) and math.isfinite(mu_cri2):
+        ax.axvspan(mu_cri2, hi, color="tab:red", alpha=0.12, lw=0)
+    ax.scatter(mu, om, marker="D", s=16, c=[colors[r] for r in reg], zorder=3)
+    ax.scatter(mu, om1, marker="o", s=18, facecolors="none", edgecolors=[colors[r] for r in reg], zorder=3)
+    th1 = -np.linspace(1.50, 2.4, 600)
+    br = spinning_branch(E, alpha, th1, **kw)
     for stable, ls in ((True, "-"), (False, "--")):
-        pts = [(s.mu, s.Omega) for s in br if s.stable == stable and lo <= s.mu <= hi]
+        pts = sorted((s.mu, s.Omega) for s in br if s.stable == stable and lo <= s.mu <= hi)
         if pts:
             x, y = np.array(pts).T
-            ax.plot(x, y, ls, color="k", lw=0.8, label="spinning (theory, " + ("stable)" if stable else "saddle)"))
-    c1 = critical_mu1(E, alpha, **kw)
-    if math.isfinite(c1) and lo <= c1 <= hi:
-        ax.axvline(c1, color="k", lw=0.6, ls=":")
-        ax.text(c1, ax.get_ylim()[1] * 0.95, r" $\breve\mu_{cri1}$", fontsize=8, va="top")
+            ax.plot(x, y, ls, color="k", lw=0.8)
+    ymax = max(float(np.nanmax(om1)), float(np.nanmax(om)), 1e-3) * 1.08
+    ax.set_ylim(-0.03 * ymax, ymax)
+    for c, name in ((c1, "cri1"), (mu_cri2, "cri2")):
+        if math.isfinite(c) and lo <= c <= hi:
+            ax.axvline(c, color="k", lw=0.6, ls=":")
+            ax.text(c, ymax * 0.97, rf" $\breve\mu_{{{name}}}$={c:.0f}", fontsize=8, va="top")
+    handles = [
+        Line2D([], [], marker="D", ls="", color="0.3", label=r"$\bar\Omega^{mag}$ (particle)"),
+        Line2D([], [], marker="o", ls="", mfc="none", color="0.3", label=r"$\bar\Omega_1^{mag}$ (rod #2)"),
+        Line2D([], [], color="k", lw=0.8, label="spinning, theory (stable)"),
+        Line2D([], [], color="k", lw=0.8, ls="--", label="spinning, theory (saddle)"),
+        Patch(color="tab:blue", alpha=0.25, label="wiggling"),
+        Patch(color="tab:red", alpha=0.25, label="steady spinning"),
+    ]
+    ax.legend(handles=handles, fontsize=7, loc="center left")
     ax.set_xlabel(r"$\breve\mu$")
     ax.set_ylabel(r"$\bar\Omega^{mag}$, $\bar\Omega_1^{mag}$")
     ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)
-    ax.legend(fontsize=6, loc="upper left")
     if own:
         fig.tight_layout()
         fig.savefig(path, dpi=150)
@@ -708,15 +803,34 @@ def plot_dispersion(E: float, alpha: float, mus, path, *, n_sim: int = 0, ax=Non
     for c, name in ((c0, "cri0"), (c1, "cri1")):
         if math.isfinite(c) and fine[0] <= c <= fine[-1]:
             ax.plot([c], [0], "kx", ms=8)
-            ax.annotate(rf"$\breve\mu_{{{name}}}$={c:.0f}", (c, 0), textcoords="offset points", xytext=(3, 6),
-                        fontsize=8)
+            ax.annotate(
+                rf"$\breve\mu_{{{name}}}$={c:.0f}",
+                (c, 0),
+                textcoords="offset points",
+                xytext=(3, 6),
+                fontsize=8,
+            )
     if n_sim > 0 and math.isfinite(c1):
-        sims = [simulated_growth_rate(Params(E=E, mu=m, alpha=alpha, **kw))
-                for m in np.linspace(0.85 * c1, 1.15 * c1, n_sim)]
-        ax.plot([s["mu"] for s in sims], [s["sigma_r"] for s in sims], "bs", mfc="none", ms=5,
-                label=r"$\sigma_r$ (simulation)")
-        ax.plot([s["mu"] for s in sims], [s["sigma_i"] for s in sims], "bo", mfc="none", ms=5,
-                label=r"$\sigma_i$ (simulation)")
+        sims = [
+            simulated_growth_rate(Params(E=E, mu=m, alpha=alpha, **kw))
+            for m in np.linspace(0.85 * c1, 1.15 * c1, n_sim)
+        ]
+        ax.plot(
+            [s["mu"] for s in sims],
+            [s["sigma_r"] for s in sims],
+            "bs",
+            mfc="none",
+            ms=5,
+            label=r"$\sigma_r$ (simulation)",
+        )
+        ax.plot(
+            [s["mu"] for s in sims],
+            [s["sigma_i"] for s in sims],
+            "bo",
+            mfc="none",
+            ms=5,
+            label=r"$\sigma_i$ (simulation)",
+        )
     ax.set_xlabel(r"$\breve\mu$")
     ax.set_ylabel(r"$\sigma_r$, $\sigma_i$")
     ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)

@@ -8,7 +8,7 @@ from importlib import import_module
 from ._app import main
 
 # Each module registers its commands on import.
-for _name in ("run", "theory", "minimal", "stability", "sweep", "figures"):
+for _name in ("run", "theory", "minimal", "stability", "sweep", "figures", "ehd"):
     try:
         import_module(f"{__name__}.{_name}")
     except ModuleNotFoundError as _exc:  # a module not written yet

@@ -51,33 +51,62 @@ def minimal() -> None:
 @click.option("--mu", type=float, required=True, help="EEV number of the minimal model μ̆")
 @click.option("--t-end", "t_end", type=float, default=4000.0, show_default=True, help="final time")
 @click.option("--theta0", type=float, default=0.0, show_default=True, help="initial orientation θ₀")
-@click.option("--eps-P", "eps_P", type=float, default=1e-3, show_default=True,
-              help="initial dipole kick ε_P (eq. bp_perturb)")
-@click.option("--save-every", "save_every", type=float, default=0.05, show_default=True,
-              help="output interval")
-@click.option("--initial", type=click.Choice(["paper", "spinning"]), default="paper", show_default=True,
-              help="paper's initial state or the stable steadily spinning state")
+@click.option(
+    "--eps-P",
+    "eps_P",
+    type=float,
+    default=1e-3,
+    show_default=True,
+    help="initial dipole kick ε_P (eq. bp_perturb)",
+)
+@click.option(
+    "--save-every", "save_every", type=float, default=0.05, show_default=True, help="output interval"
+)
+@click.option(
+    "--initial",
+    type=click.Choice(["paper", "spinning"]),
+    default="paper",
+    show_default=True,
+    help="paper's initial state or the stable steadily spinning state",
+)
 @click.option("--method", type=str, default=None, help="solve_ivp method (default DOP853)")
 @click.option("--rtol", type=float, default=None, help="relative tolerance (default 1e-10)")
 @click.option("--atol", type=float, default=None, help="absolute tolerance (default 1e-10)")
 @click.option("--out", type=click.Path(dir_okay=False), default=None, help="netCDF file to write")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
-def run_cmd(E, alpha, eps, R, S, mu, t_end, theta0, eps_P, save_every, initial, method, rtol, atol,
-            out, as_json):
+def run_cmd(
+    E, alpha, eps, R, S, mu, t_end, theta0, eps_P, save_every, initial, method, rtol, atol, out, as_json
+):
     """Simulate the minimal model and summarise the final state."""
     from ..minimal import DEFAULT_ATOL, DEFAULT_METHOD, DEFAULT_RTOL, simulate_minimal, summarize_minimal
 
     p = Params(E=E, mu=mu, alpha=alpha, **_extra(eps, R, S))
     res = simulate_minimal(
-        p, t_end=t_end, theta0=theta0, eps_P=eps_P, save_every=save_every, initial=initial,
-        method=method or DEFAULT_METHOD, rtol=DEFAULT_RTOL if rtol is None else rtol,
+        p,
+        t_end=t_end,
+        theta0=theta0,
+        eps_P=eps_P,
+        save_every=save_every,
+        initial=initial,
+        method=method or DEFAULT_METHOD,
+        rtol=DEFAULT_RTOL if rtol is None else rtol,
         atol=DEFAULT_ATOL if atol is None else atol,
     )
     if out:
         res.to_netcdf(out)
     s = summarize_minimal(res.dataset)
-    keys = ["regime", "omega_amplitude", "omega1_amplitude", "omega_mean", "period", "omega_magnitude",
-            "omega1_magnitude", "growth_rate", "swim_speed", "reason"]
+    keys = [
+        "regime",
+        "omega_amplitude",
+        "omega1_amplitude",
+        "omega_mean",
+        "period",
+        "omega_magnitude",
+        "omega1_magnitude",
+        "growth_rate",
+        "swim_speed",
+        "reason",
+    ]
     obj = {k: s.get(k) for k in keys}
     obj.update(status=res.status, message=res.message, wall_time=res.wall_time, mu=mu, E=E, alpha=alpha)
     if out:
@@ -91,14 +120,30 @@ def run_cmd(E, alpha, eps, R, S, mu, t_end, theta0, eps_P, save_every, initial, 
 
 @minimal.command("lsa")
 @_apply(_COMMON)
-@click.option("--mu", "mu_spec", type=str, required=True,
-              help="μ̆: a value, a list a,b,c or a range start:stop:step")
-@click.option("--method", type=click.Choice(["closed", "pencil", "jacobian"]), default="closed",
-              show_default=True, help="corrected eq. sigma_linker, eq. linker_normal, or our Jacobian")
-@click.option("--plot", type=click.Path(dir_okay=False), default=None,
-              help="PNG of σ_r and σ_i versus μ̆ (like Fig. 16b)")
-@click.option("--simulate", "n_sim", type=int, default=0, show_default=True,
-              help="with --plot: add N growth rates fitted from simulations near μ̆_cri1")
+@click.option(
+    "--mu", "mu_spec", type=str, required=True, help="μ̆: a value, a list a,b,c or a range start:stop:step"
+)
+@click.option(
+    "--method",
+    type=click.Choice(["closed", "pencil", "jacobian"]),
+    default="closed",
+    show_default=True,
+    help="corrected eq. sigma_linker, eq. linker_normal, or our Jacobian",
+)
+@click.option(
+    "--plot",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="PNG of σ_r and σ_i versus μ̆ (like Fig. 16b)",
+)
+@click.option(
+    "--simulate",
+    "n_sim",
+    type=int,
+    default=0,
+    show_default=True,
+    help="with --plot: add N growth rates fitted from simulations near μ̆_cri1",
+)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def lsa_cmd(E, alpha, eps, R, S, mu_spec, method, plot, n_sim, as_json):
     """Complex growth rate σ of the stationary state (Appendix D)."""
@@ -113,9 +158,16 @@ def lsa_cmd(E, alpha, eps, R, S, mu_spec, method, plot, n_sim, as_json):
     for m in mus:
         p = Params(E=E, mu=m, alpha=alpha, **_extra(eps, R, S))
         s1, s2 = growth_rates(p, method)
-        rows.append({"mu": m, "sigma_r": s1.real, "sigma_i": abs(s1.imag), "sigma2_r": s2.real,
-                     "sigma2_i": -abs(s2.imag) if s2.imag else 0.0,
-                     "kind": "complex" if discriminant(p) < 0 else "real"})
+        rows.append(
+            {
+                "mu": m,
+                "sigma_r": s1.real,
+                "sigma_i": abs(s1.imag),
+                "sigma2_r": s2.real,
+                "sigma2_i": -abs(s2.imag) if s2.imag else 0.0,
+                "kind": "complex" if discriminant(p) < 0 else "real",
+            }
+        )
     if plot:
         from ..minimal import plot_dispersion
 
@@ -139,8 +191,13 @@ def lsa_cmd(E, alpha, eps, R, S, mu_spec, method, plot, n_sim, as_json):
 @click.option("--hi", type=float, default=None, help="upper end of the μ̆_cri2 bracket (default 3 μ̆_cri1)")
 @click.option("--tol", type=float, default=1.0, show_default=True, help="bisection tolerance in μ̆")
 @click.option("--t-end", "t_end", type=float, default=6000.0, show_default=True, help="run length per point")
-@click.option("--initial", type=click.Choice(["paper", "spinning"]), default="paper", show_default=True,
-              help="start of each bisection run ('spinning' finds the lower end of the hysteresis loop)")
+@click.option(
+    "--initial",
+    type=click.Choice(["paper", "spinning"]),
+    default="paper",
+    show_default=True,
+    help="start of each bisection run ('spinning' finds the lower end of the hysteresis loop)",
+)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as_json):
     """μ̆_cri0 (Σ = 0), μ̆_cri1 (σ_r = 0) and, with --secondary, μ̆_cri2 (limit cycle → spinning)."""
@@ -148,8 +205,12 @@ def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as
 
     kw = _extra(eps, R, S)
     Params(E=E, mu=1.0, alpha=alpha, **kw)
-    obj = {"E": E, "alpha": alpha, "mu_cri0": critical_mu0(E, alpha, **kw),
-           "mu_cri1": critical_mu1(E, alpha, **kw)}
+    obj = {
+        "E": E,
+        "alpha": alpha,
+        "mu_cri0": critical_mu0(E, alpha, **kw),
+        "mu_cri1": critical_mu1(E, alpha, **kw),
+    }
     fold = spinning_fold(E, alpha, **kw)
     obj["mu_spin_fold"] = fold.mu if fold is not None else math.nan
     if secondary:
@@ -164,8 +225,9 @@ def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as
         def progress(m, r):
             click.echo(f"  mu={m:.6g}: {r}", err=True)
 
-        res = find_mu_cri2(E, alpha, lo=lo, hi=hi, tol=tol, t_end=t_end, initial=initial,
-                           progress=progress, **kw)
+        res = find_mu_cri2(
+            E, alpha, lo=lo, hi=hi, tol=tol, t_end=t_end, initial=initial, progress=progress, **kw
+        )
         obj.update(res.to_dict())
     if as_json:
         echo_json(obj)
@@ -176,16 +238,29 @@ def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as
 
 @minimal.command("diagram")
 @_apply(_COMMON)
-@click.option("--mu", "mu_spec", type=str, default=None,
-              help="μ̆ values (default 1500:6000:100, --fast 1500:6000:300)")
-@click.option("--out", type=click.Path(dir_okay=False), default="minimal_diagram.png", show_default=True,
-              help="PNG to write (Fig. 16a)")
+@click.option(
+    "--mu", "mu_spec", type=str, default=None, help="μ̆ values (default 1500:6000:100, --fast 1500:6000:300)"
+)
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False),
+    default="minimal_diagram.png",
+    show_default=True,
+    help="PNG to write (Fig. 16a)",
+)
 @click.option("--fast", is_flag=True, help="fewer points and shorter runs")
 @click.option("--workers", type=int, default=2, show_default=True, help="processes")
 @click.option("--data", type=click.Path(dir_okay=False), default=None, help="also write the points (netCDF)")
+@click.option(
+    "--mu-cri2",
+    "mu_cri2",
+    type=float,
+    default=None,
+    help="draw the wiggling/spinning boundary here (default: half-way between the points)",
+)
 @click.option("--progress/--no-progress", default=True, show_default=True, help="progress bar on stderr")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
-def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, progress, as_json):
+def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2, progress, as_json):
     """Fig. 16a: magnitudes of Ω and Ω₁ versus μ̆, regimes shaded."""
     from ..minimal import compute_diagram, plot_diagram
 
@@ -197,7 +272,7 @@ def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, progress
     kw = _extra(eps, R, S)
     Params(E=E, mu=mus[0], alpha=alpha, **kw)
     points, wall = compute_diagram(E, alpha, mus, fast=fast, workers=workers, progress=progress, **kw)
-    plot_diagram(E, alpha, points, out, **kw)
+    plot_diagram(E, alpha, points, out, mu_cri2=mu_cri2, **kw)
     if data:
         from ..minimal import diagram_dataset
 
@@ -205,7 +280,11 @@ def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, progress
     if as_json:
         echo_json({"E": E, "alpha": alpha, "out": str(out), "wall_time": wall, "points": points})
     else:
-        echo_table([{k: p[k] for k in ("mu", "regime", "omega_magnitude", "omega1_magnitude", "t_end")}
-                    for p in points])
+        echo_table(
+            [
+                {k: p[k] for k in ("mu", "regime", "omega_magnitude", "omega1_magnitude", "t_end")}
+                for p in points
+            ]
+        )
         click.echo(f"wrote {out} ({wall:.1f} s)", err=True)
     sys.stdout.flush()

@@ -60,13 +60,24 @@ def _stencil(f, SS, SW, d, j):  # pragma: no cover - compiled
 
 
 @njit
+def _derivs(r, SS, SW, j):  # pragma: no cover - compiled
+    """(r_s, r_ss, r_sss, r_ssss) at node j from the stored stencils, as 8 floats (y, z each)."""
+    sy, sz = _stencil(r, SS, SW, 0, j)
+    ssy, ssz = _stencil(r, SS, SW, 1, j)
+    s3y, s3z = _stencil(r, SS, SW, 2, j)
+    s4y, s4z = _stencil(r, SS, SW, 3, j)
+    return sy, sz, ssy, ssz, s3y, s3z, s4y, s4z
+
+
+@njit
 def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compiled
-    """T^{k+1} of eq. fila_T from r^k into ``T``; the interior tangents r_s^k go to ``t_int``.
+    """T^{k+1} of eq. fila_T from r^k into ``T``; the tangents r_s^k (nodes 0..N-2) go to ``t_int``.
 
     Rows: 0 — base condition 2c T_s + 6c r_ss·r_sss = −μ̄ r_s·U^k (× h, one-sided D1); 1 … N−2 —
     T_ss − ½|r_ss|² T = rhs; N−1 — T = 0. Row 0 is first combined with row 1 to drop its T_2
     entry, which leaves a tridiagonal system (weakly diagonally dominant), solved without pivoting.
-    ``tri`` is (3, N) work space.
+    ``tri`` is (3, N) work space. At the nodes 2..N-3 the centred stencils are applied with their
+    non-zero weights only (the weights are those of the grid, identical at every interior node).
     """
     n = r.shape[0]
     h, mu, c, beta = prm[0], prm[2], prm[3], prm[4]
@@ -74,20 +85,44 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
     diag = tri[0]
     rhs = tri[1]
     cp = tri[2]
-    flux = 0.0
-    for j in range(n - 1):
-        sy, sz = _stencil(r, SS, SW, 0, j)
+    pc = mu * beta / c
+    # node 0: the flux of the base condition
+    sy, sz, ssy, ssz, s3y, s3z, s4y, s4z = _derivs(r, SS, SW, 0)
+    t_int[0, 0] = sy
+    t_int[0, 1] = sz
+    flux = -3.0 * (ssy * s3y + ssz * s3z) - mu * (sy * U[0] + sz * U[1]) / (2.0 * c)
+    # centred weights (node 2): D1 at offsets -1, +1; D2 -1, 0, +1; D3 -2, -1, +1, +2; D4 -2..+2
+    a1m, a1p = SW[0, 2, 0], SW[0, 2, 2]
+    b2m, b20, b2p = SW[1, 2, 0], SW[1, 2, 1], SW[1, 2, 2]
+    c3mm, c3m, c3p, c3pp = SW[2, 2, 0], SW[2, 2, 1], SW[2, 2, 3], SW[2, 2, 4]
+    d4mm, d4m, d40, d4p, d4pp = SW[3, 2, 0], SW[3, 2, 1], SW[3, 2, 2], SW[3, 2, 3], SW[3, 2, 4]
+    for j in range(1, n - 1):
+        if j == 1 or j == n - 2:
+            sy, sz, ssy, ssz, s3y, s3z, s4y, s4z = _derivs(r, SS, SW, j)
+        else:
+            ymm = r[j - 2, 0]
+            ym = r[j - 1, 0]
+            y0 = r[j, 0]
+            yp = r[j + 1, 0]
+            ypp = r[j + 2, 0]
+            zmm = r[j - 2, 1]
+            zm = r[j - 1, 1]
+            z0 = r[j, 1]
+            zp = r[j + 1, 1]
+            zpp = r[j + 2, 1]
+            sy = a1m * ym + a1p * yp
+            sz = a1m * zm + a1p * zp
+            ssy = b2m * ym + b20 * y0 + b2p * yp
+            ssz = b2m * zm + b20 * z0 + b2p * zp
+            s3y = c3mm * ymm + c3m * ym + c3p * yp + c3pp * ypp
+            s3z = c3mm * zmm + c3m * zm + c3p * zp + c3pp * zpp
+            s4y = d4mm * ymm + d4m * ym + d40 * y0 + d4p * yp + d4pp * ypp
+            s4z = d4mm * zmm + d4m * zm + d40 * z0 + d4p * zp + d4pp * zpp
         t_int[j, 0] = sy
         t_int[j, 1] = sz
-        ssy, ssz = _stencil(r, SS, SW, 1, j)
-        s3y, s3z = _stencil(r, SS, SW, 2, j)
-        if j == 0:
-            flux = -3.0 * (ssy * s3y + ssz * s3z) - mu * (sy * U[0] + sz * U[1]) / (2.0 * c)
-        else:
-            s4y, s4z = _stencil(r, SS, SW, 3, j)
-            pen = (mu * beta / c) * (1.0 - (sy * sy + sz * sz))
-            rhs[j] = 0.5 * (-7.0 * (ssy * s4y + ssz * s4z) - 6.0 * (s3y * s3y + s3z * s3z) - pen)
-            diag[j] = -2.0 / h**2 - 0.5 * (ssy * ssy + ssz * ssz)
+        pen = pc * (1.0 - (sy * sy + sz * sz))
+        rhs[j] = 0.5 * (-7.0 * (ssy * s4y + ssz * s4z) - 6.0 * (s3y * s3y + s3z * s3z) - pen)
+        diag[j] = -2.0 * ih2 - 0.5 * (ssy * ssy + ssz * ssz)
     # row 0 (one-sided D1 times h) minus (a2 / ih2) × row 1
     s0 = SS[0, 0]
     a0 = SW[0, 0, 0 - s0] * h
@@ -97,13 +132,13 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
     A0 = a0 - f * ih2
     B0 = a1 - f * diag[1]
     b0 = h * flux - f * rhs[1]
-    # Thomas: cp = super-diagonal after elimination, rhs overwritten by the modified right side
+    # Thomas sweep: cp = eliminated super-diagonal, rhs overwritten by the eliminated right side
     cp[0] = B0 / A0
     rhs[0] = b0 / A0
     for i in range(1, n - 1):
-        den = diag[i] - ih2 * cp[i - 1]
-        cp[i] = ih2 / den
-        rhs[i] = (rhs[i] - ih2 * rhs[i - 1]) / den
+        inv = 1.0 / (diag[i] - ih2 * cp[i - 1])
+        cp[i] = ih2 * inv
+        rhs[i] = (rhs[i] - ih2 * rhs[i - 1]) * inv
     T[n - 1] = 0.0
     for i in range(n - 2, -1, -1):
         T[i] = rhs[i] - cp[i] * T[i + 1]
@@ -112,13 +147,16 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
 @njit
 def paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow, kl, M, ext, work):
     # pragma: no cover - compiled
-    """One step of the Appendix A scheme; returns (u, T, swaps) — the solution vector
-    [U_y, U_z, Ω, P_Q, P_3, y_0, z_0, …] (new array), the new tension (new array) and the number of
-    row interchanges. ``M`` (2N+5, W), ``ext`` (2N+5,) and ``work`` (3N + 2N+5 + 2N,) are scratch."""
+    """One step of the Appendix A scheme. Returns one new array
+    ``[U_y, U_z, Ω, P_Q, P_3, y_0, z_0, …, y_{N−1}, z_{N−1}, T_0, …, T_{N−1}, x_p^{k+1}, swaps]``
+    (the coupled solution, the new tension, the new particle position and the number of row
+    interchanges of the solve). ``M`` (2N+5, W), ``ext`` (2N+5,) and ``work`` (7N+5,) are scratch.
+    """
     n = r.shape[0]
     nu = 2 * n + 5
-    T = np.empty(n)
-    u = np.empty(nu)
+    out = np.empty(nu + n + 3)
+    u = out[:nu]
+    T = out[nu : nu + n]
     tri = work[: 3 * n].reshape(3, n)
     b = work[3 * n : 3 * n + nu]
     t_int = work[3 * n + nu : 3 * n + nu + 2 * n].reshape(n, 2)
@@ -127,7 +165,11 @@ def paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow,
     for i in range(nu):
         ext[i] = ext0[i]
     swaps = band_solve(M, b, kl, ext, lastrow, prm[12], u)
-    return u, T, swaps
+    dt = prm[1]
+    out[nu + n] = x_p[0] + dt * u[0]
+    out[nu + n + 1] = x_p[1] + dt * u[1]
+    out[nu + n + 2] = swaps
+    return out
 
 
 @njit
@@ -150,10 +192,7 @@ def paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl,
         ty = t_int[j, 0]
         tz = t_int[j, 1]
         Tj = T[j]
-        sT = SS[0, j]
-        Ts = 0.0
-        for k in range(3):
-            Ts += SW[0, j, k] * T[sT + k]
+        Ts = SW[0, j, 0] * T[j - 1] + SW[0, j, 2] * T[j + 1]  # centred D1 (middle weight 0)
         pyy = 1.0 + ty * ty
         pyz = ty * tz
         pzz = 1.0 + tz * tz

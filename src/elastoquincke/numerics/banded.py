@@ -13,7 +13,11 @@ column* (a running maximum); then rows below it never need touching at step k, a
 
 Pivoting: with ``tau = 1`` this is ordinary partial pivoting (the row of largest |a_ik| is swapped
 up, ties keep the diagonal — what LAPACK's dgbtrf does). With ``tau < 1`` the diagonal is kept when
-|a_kk| >= tau · max_i |a_ik| (threshold pivoting); multipliers are then bounded by 1/tau.
+|a_kk| >= tau · max_i |a_ik| (threshold pivoting, as in sparse direct solvers); multipliers are
+then bounded by 1/tau, and far fewer swaps mean far less fill.
+
+The right-hand side is eliminated along with the matrix (one right-hand side per factorisation
+is all a time step needs), so L is never stored.
 """
 
 from __future__ import annotations
@@ -27,29 +31,35 @@ __all__ = ["band_solve", "pattern_extents", "to_row_band"]
 
 @njit
 def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
-    """Solve A x = b in place (M and b are overwritten; ``ext`` is updated); returns the swap count.
+    """Solve A x = b; ``M``, ``b`` and ``ext`` are overwritten. Returns the number of row swaps.
 
-    ``M`` (n, 2 kl + ku + 1) is A in row-band storage, ``ext[i]`` the last structurally non-zero
-    column of row i, ``lastrow`` as in the module docstring.
+    ``M`` (n, 2 kl + ku + 1) is A in row-band storage, zero outside the structure; ``ext[i]`` the
+    last structurally non-zero column of row i (>= i); ``lastrow`` as in the module docstring.
+    After the call ``M`` holds U (with 1/u_kk on its diagonal) and ``x`` the solution.
     """
     n = b.shape[0]
+    S = M.shape[1] - 1  # A[i, c] is F[i * S + kl + c] in the flat view F
+    F = M.reshape(M.size)
     swaps = 0
     for k in range(n):
         lk = lastrow[k]
-        # pivot search in column k, rows k..lk (A[i, k] is M[i, k - i + kl])
-        p = k
-        amax = abs(M[k, kl])
+        dk = k * S + kl
+        akk = abs(F[dk + k])
+        amax = akk
         for i in range(k + 1, lk + 1):
-            v = abs(M[i, k - i + kl])
-            if v > amax:
-                amax = v
-                p = i
-        if p != k and abs(M[k, kl]) < tau * amax:
+            amax = max(amax, abs(F[i * S + kl + k]))
+        if akk < tau * amax:  # swap in the first row of largest |a_ik|
+            p = k
+            for i in range(k + 1, lk + 1):
+                if abs(F[i * S + kl + k]) == amax:
+                    p = i
+                    break
+            dp = p * S + kl
             e = max(ext[k], ext[p])
             for c in range(k, e + 1):
-                tmp = M[k, c - k + kl]
-                M[k, c - k + kl] = M[p, c - p + kl]
-                M[p, c - p + kl] = tmp
+                tmp = F[dk + c]
+                F[dk + c] = F[dp + c]
+                F[dp + c] = tmp
             tmp = b[k]
             b[k] = b[p]
             b[p] = tmp
@@ -57,27 +67,44 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
             ext[p] = ext[k]
             ext[k] = ep
             swaps += 1
-        piv = M[k, kl]
+        inv = 1.0 / F[dk + k]
+        F[dk + k] = inv
         e = ext[k]
         bk = b[k]
-        for i in range(k + 1, lk + 1):
-            off = k - i + kl
-            a = M[i, off]
-            if a != 0.0:
-                m = a / piv
-                M[i, off] = 0.0
-                # A[i, c] -= m A[k, c] for c = k+1..e, i.e. M[i, c - i + kl] -= m M[k, c - k + kl]
-                d = kl - i
-                for c in range(k + 1, e + 1):
-                    M[i, c + d] -= m * M[k, c - k + kl]
+        if e - k <= 5 and k + 5 < n:
+            # the common case (interior of a pentadiagonal-like band): unrolled, branch-free
+            q = dk + k
+            u1 = F[q + 1]
+            u2 = F[q + 2]
+            u3 = F[q + 3]
+            u4 = F[q + 4]
+            u5 = F[q + 5]  # entries right of ext[k] are zero
+            for i in range(k + 1, lk + 1):
+                di = i * S + kl + k
+                m = F[di] * inv
+                F[di] = 0.0
+                F[di + 1] -= m * u1
+                F[di + 2] -= m * u2
+                F[di + 3] -= m * u3
+                F[di + 4] -= m * u4
+                F[di + 5] -= m * u5
                 b[i] -= m * bk
-                if e > ext[i]:
-                    ext[i] = e
+                ext[i] = max(ext[i], e)
+        else:
+            for i in range(k + 1, lk + 1):
+                di = i * S + kl
+                m = F[di + k] * inv
+                F[di + k] = 0.0
+                for c in range(k + 1, e + 1):
+                    F[di + c] -= m * F[dk + c]
+                b[i] -= m * bk
+                ext[i] = max(ext[i], e)
     for k in range(n - 1, -1, -1):
+        dk = k * S + kl
         acc = b[k]
         for c in range(k + 1, ext[k] + 1):
-            acc -= M[k, c - k + kl] * x[c]
-        x[k] = acc / M[k, kl]
+            acc -= F[dk + c] * x[c]
+        x[k] = acc * F[dk + k]
     return swaps
 
 

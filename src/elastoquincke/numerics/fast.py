@@ -30,7 +30,7 @@ from ..physics import quincke
 from .banded import pattern_extents
 from .stepper import N_PARTICLE, PaperStepper, State
 
-__all__ = ["FastPaperStepper", "load_kernels", "compile_time"]
+__all__ = ["FastPaperStepper", "load_kernels", "compile_time", "stencil_arrays"]
 
 _KERNELS = None
 _COMPILE_S: float | None = None
@@ -82,6 +82,19 @@ def compile_time() -> float | None:
     return _COMPILE_S
 
 
+def stencil_arrays(grid) -> tuple[np.ndarray, np.ndarray]:
+    """The grid's D1..D4 stencils as (start (4, N) int64, weights (4, N, 6)) for the kernels."""
+    n = grid.n
+    SS = np.zeros((4, n), dtype=np.int64)
+    SW = np.zeros((4, n, 6))
+    for d, st in enumerate((grid.d1, grid.d2, grid.d3, grid.d4)):
+        if st.width != d + 3:  # the kernels assume widths 3, 4, 5, 6
+            raise ValueError(f"unexpected width {st.width} of the order-{d + 1} stencil")
+        SS[d] = st.start
+        SW[d, :, : st.width] = st.weights
+    return SS, SW
+
+
 class FastPaperStepper(PaperStepper):
     """The Appendix A scheme as one compiled kernel per step (numba); drop-in for PaperStepper."""
 
@@ -99,14 +112,7 @@ class FastPaperStepper(PaperStepper):
         g, p = self.grid, self.params
         n, h = g.n, g.h
         nu = self.n_unknowns
-        SS = np.zeros((4, n), dtype=np.int64)
-        SW = np.zeros((4, n, 6))
-        for d, st in enumerate((g.d1, g.d2, g.d3, g.d4)):
-            if st.width != d + 3:  # the kernels assume widths 3, 4, 5, 6
-                raise ValueError(f"unexpected width {st.width} of the order-{d + 1} stencil")
-            SS[d] = st.start
-            SW[d, :, : st.width] = st.weights
-        self._SS, self._SW = SS, SW
+        self._SS, self._SW = stencil_arrays(g)
         # boundary weights, exactly as PaperStepper._boundary_entries computes them
         al, s3 = p.alpha, h**3
         bw = np.zeros(k.BW_SIZE)
@@ -154,30 +160,43 @@ class FastPaperStepper(PaperStepper):
         self._M = np.zeros((nu, 2 * kl + ku + 1))
         self._ext = np.zeros(nu, dtype=np.int64)
         self._work = np.zeros(3 * n + nu + 2 * n)
-        self.last_swaps = 0
+        self._slices = (slice(N_PARTICLE, nu), slice(nu, nu + n), slice(nu + n, nu + n + 2))
+        # interior stencils are translation invariant (the kernel loads them from node 2 and applies
+        # them at offsets -2..2; storage may shift a stencil, so compare by offset)
+        for d, w in enumerate((g.d1, g.d2, g.d3, g.d4)):
+            j = np.arange(2, n - 2)
+            by_offset = np.zeros((n - 4, 9))
+            np.add.at(by_offset, (np.repeat(j - 2, w.width), ((w.start[j, None] + np.arange(w.width)) - j[:, None] + 4).ravel()),
+                      w.weights[j].ravel())
+            ref = np.zeros(9)
+            ref[w.start[2] - 2 + 4 : w.start[2] - 2 + 4 + w.width] = w.weights[2]
+            if not (np.array_equal(by_offset, np.broadcast_to(ref, by_offset.shape)) and w.start[2] == 2 - (1 if d < 2 else 2)):
+                raise ValueError(f"interior stencil of order {d + 1} is not the same centred one")
+        if g.d1.weights[2, 1] != 0.0 or g.d3.weights[2, 2] != 0.0:
+            raise ValueError("centred odd-order stencils must have a zero middle weight")
 
     def step(self, st: State) -> State:
         """Advance one time step (the scheme of :class:`PaperStepper`, compiled)."""
-        u, T, self.last_swaps = self._k.paper_step(
+        out = self._k.paper_step(
             st.r, st.U, st.x_p, st.theta, st.theta_prev, st.P_Q, st.P_3, self._prm, self._SS,
             self._SW, self._bw, self._ext0, self._lastrow, self._kl_fast, self._M, self._ext,
             self._work,
         )
         dt = self.dt
-        om = float(u[2])
-        U = u[:2]
+        i_r, i_T, i_x = self._slices
+        om = float(out[2])
         return State(
             t=(st.step + 1) * dt,
             step=st.step + 1,
             theta=st.theta + dt * om,
             theta_prev=st.theta,
-            P_Q=float(u[3]),
-            P_3=float(u[4]),
+            P_Q=float(out[3]),
+            P_3=float(out[4]),
             omega=om,
-            x_p=np.array((st.x_p[0] + dt * U[0], st.x_p[1] + dt * U[1])),
-            U=U,
-            r=u[N_PARTICLE:].reshape(-1, 2),
-            tension=T,
+            x_p=out[i_x],
+            U=out[:2],
+            r=out[i_r].reshape(-1, 2),
+            tension=out[i_T],
             theta_check=2.0 * st.theta - st.theta_prev,
         )
 

@@ -65,6 +65,10 @@ class State:
     tension: np.ndarray | None = None
     #: θ̌ = 2θ^{k} − θ^{k−1} used in the torque balance of the step that produced this state
     theta_check: float = 0.0
+    #: what a multistep scheme needs of step k−1 besides θ^{k−1} (``scheme="bdf2"``:
+    #: [r^{k−1} (2N, y/z interleaved), x_p^{k−1} (2), P_Q^{k−1}, P_3^{k−1}]); None for one-step schemes
+    #: and at the start
+    history: np.ndarray | None = None
 
     def copy(self) -> "State":
         return replace(
@@ -73,6 +77,7 @@ class State:
             U=self.U.copy(),
             r=None if self.r is None else self.r.copy(),
             tension=None if self.tension is None else self.tension.copy(),
+            history=None if self.history is None else self.history.copy(),
         )
 
 

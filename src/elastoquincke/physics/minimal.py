@@ -144,9 +144,7 @@ def velocities_batch(theta, theta1, P_Q, P_3, params: Params) -> np.ndarray:
         ],
         axis=-1,
     )
-    r = np.stack(
-        [np.zeros(n), np.zeros(n), c * theta1, -c * theta1 - c * E * (P_Q * ct - P_3 * st)], axis=-1
-    )
+    r = np.stack([np.zeros(n), np.zeros(n), c * theta1, -c * theta1 - c * E * (P_Q * ct - P_3 * st)], axis=-1)
     return np.linalg.solve(M, r[..., None])[..., 0]
 
 

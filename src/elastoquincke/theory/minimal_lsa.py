@@ -86,10 +86,16 @@ def _printed_parts(params: Params) -> tuple[float, float, float]:
         + 48 * c * k * E**2 * eta * mu * (6 * a * c - 5)
     )
     second = (
-        3072 * c * k * mu
+        3072
+        * c
+        * k
+        * mu
         * (48 * c * eta * (6 * a * c - 5) - 3 * q * c * mu + 4 * mu)
-        * (3 * c * eta * (4 - 3 * a * c) + mu * (3 * a * (3 * a * (a + 1) + 1) * c - 1)
-           + 3 * c * E**2 * eta * (3 * a * c - 4))
+        * (
+            3 * c * eta * (4 - 3 * a * c)
+            + mu * (3 * a * (3 * a * (a + 1) + 1) * c - 1)
+            + 3 * c * E**2 * eta * (3 * a * c - 4)
+        )
     )
     sigma_big = first**2 - second
     num = (
@@ -277,8 +283,16 @@ def _check_range(mu_min, mu_max):
         raise ParameterError(f"mu_max ({mu_max:g}) must be > mu_min ({mu_min:g})")
 
 
-def critical_mu0(E: float, alpha: float, *, mu_min: float = 1.0, mu_max: float = 1e5, n: int = 400,
-                 xtol: float = 1e-9, **kw) -> float:
+def critical_mu0(
+    E: float,
+    alpha: float,
+    *,
+    mu_min: float = 1.0,
+    mu_max: float = 1e5,
+    n: int = 400,
+    xtol: float = 1e-9,
+    **kw,
+) -> float:
     """μ̆_cri0: first μ̆ where Σ of eq. sigma_linker turns from positive (two real σ) to negative (a
     complex pair). NaN if there is no such crossing in [mu_min, mu_max]."""
     _check_range(mu_min, mu_max)
@@ -287,8 +301,16 @@ def critical_mu0(E: float, alpha: float, *, mu_min: float = 1.0, mu_max: float =
     return _scan_root(f, mu_min, mu_max, n, 1.0, xtol)
 
 
-def critical_mu1(E: float, alpha: float, *, mu_min: float = 1.0, mu_max: float = 1e5, n: int = 400,
-                 xtol: float = 1e-9, **kw) -> float:
+def critical_mu1(
+    E: float,
+    alpha: float,
+    *,
+    mu_min: float = 1.0,
+    mu_max: float = 1e5,
+    n: int = 400,
+    xtol: float = 1e-9,
+    **kw,
+) -> float:
     """μ̆_cri1: first μ̆ where max σ_r of the nontrivial pair turns from negative to positive (Hopf point
     when σ_i ≠ 0 there). NaN if there is no crossing in [mu_min, mu_max]."""
     _check_range(mu_min, mu_max)
@@ -433,8 +455,9 @@ def spinning_states(params: Params) -> list[SpinningState]:
     out = []
     for i in range(grid.size - 1):
         if np.isfinite(g[i]) and np.isfinite(g[i + 1]) and g[i] * g[i + 1] < 0:
-            t = brentq(lambda x: _branch_mu(E, alpha, x, **kw)[0] - params.mu, grid[i], grid[i + 1],
-                       xtol=1e-14)
+            t = brentq(
+                lambda x: _branch_mu(E, alpha, x, **kw)[0] - params.mu, grid[i], grid[i + 1], xtol=1e-14
+            )
             _, Om = _branch_mu(E, alpha, t, **kw)
             out.append(_make_state(params, Om, t))
     out.sort(key=lambda s: (not s.stable, s.theta1))

@@ -1,0 +1,115 @@
+"""CLI: ``figure N`` (one paper figure from cached runs, computing what is missing) and ``reproduce``
+(every figure and an HTML page with the paper's captions and numbers)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from ..params import ParameterError
+from ._app import echo_json, main
+
+_FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16")
+
+
+def _common(f):
+    opts = [
+        click.option("--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"),
+        click.option("--cache", "cache", type=click.Path(file_okay=False), envvar="ELASTOQUINCKE_CACHE",
+                     default=None, help="cache of runs (default $ELASTOQUINCKE_CACHE or ~/.cache/elastoquincke)"),
+        click.option("--workers", type=int, default=None,
+                     help="local worker processes (default: 1 with --fast, else all cores)"),
+        click.option("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"),
+        click.option("--scheduler-file", "scheduler_file", type=click.Path(dir_okay=False), default=None,
+                     help="Dask scheduler file"),
+        click.option("--progress/--no-progress", default=True, show_default=True, help="progress bars (stderr)"),
+    ]
+    for o in reversed(opts):
+        f = o(f)
+    return f
+
+
+def _runner(fast, workers, scheduler, scheduler_file):
+    from ..sweep import SweepRunner
+
+    if workers is None and scheduler is None and scheduler_file is None:
+        workers = 1 if fast else None
+    return SweepRunner(workers, scheduler=scheduler, scheduler_file=scheduler_file)
+
+
+def _sigterm():
+    from .sweep import _sigterm_as_interrupt
+
+    _sigterm_as_interrupt()
+
+
+@main.command("figure")
+@click.argument("number", type=click.Choice(_FIGURES))
+@click.option("--out", "out", type=click.Path(file_okay=False), default=".", show_default=True,
+              help="directory for figN.png and figN.json")
+@_common
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
+def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
+    """Regenerate paper figure NUMBER from cached runs (computing the missing ones).
+
+    Example: elastoquincke figure 6 --out figures/   (add --fast for a coarse version in seconds)
+    """
+    from ..figures.reproduce import figure_module
+
+    _sigterm()
+    runner = _runner(fast, workers, scheduler, scheduler_file)
+    try:
+        with runner:
+            res = figure_module(int(number)).make(Path(out), fast=fast, cache_dir=cache, runner=runner,
+                                                  progress=progress)
+    except KeyboardInterrupt:
+        click.echo("interrupted: finished runs are kept in the cache; run the same command again to continue",
+                   err=True)
+        sys.exit(130)
+    click.echo(f"wrote {res.path} in {res.elapsed_s:.1f} s", err=True)
+    for n in res.notes:
+        click.echo(f"note: {n}", err=True)
+    if as_json:
+        echo_json(res.to_dict())
+
+
+@main.command()
+@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
+              help="directory for the figures and index.html")
+@click.option("--only", default=None, metavar="3,6,…", help="only these figures")
+@_common
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
+def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
+    """Regenerate every figure and write OUT/index.html (figures beside the paper's captions, and the
+    numbers the paper quotes next to ours). Restartable: runs are cached; prints the time per figure.
+
+    Example: elastoquincke reproduce --out site/ --fast
+    """
+    from ..figures.reproduce import reproduce as run_reproduce
+
+    _sigterm()
+    figures = None
+    if only:
+        try:
+            figures = [int(x) for x in only.split(",") if x.strip()]
+        except ValueError:
+            raise ParameterError(f"--only takes figure numbers like 3,6,16, got {only!r}") from None
+        bad = [f for f in figures if str(f) not in _FIGURES]
+        if bad:
+            raise ParameterError(f"--only: no figure {bad[0]}; choose from {', '.join(_FIGURES)}")
+    try:
+        res = run_reproduce(out, fast=fast, cache_dir=cache, figures=figures, workers=workers,
+                            scheduler=scheduler, scheduler_file=scheduler_file, progress=progress,
+                            echo=lambda s: click.echo(s, err=True))
+    except KeyboardInterrupt:
+        click.echo("interrupted: finished runs are kept in the cache; run the same command again to continue",
+                   err=True)
+        sys.exit(130)
+    if as_json:
+        echo_json({"index": res["index"], "total_s": res["total_s"], "failed": res["failed"],
+                   "figures": [{"figure": r["figure"], "status": r["status"], "elapsed_s": r["elapsed_s"]}
+                               for r in res["figures"]]})
+    if res["failed"]:
+        sys.exit(1)

@@ -1,0 +1,168 @@
+r"""Second-order time stepping with implicit tension and penalty: ``scheme="bdf2"``.
+
+Why: the paper's scheme (Appendix A, :class:`~.stepper.PaperStepper`) is first order in Δt — backward
+Euler, with the tension T^{k+1} computed from r^k before the coupled solve — and the lagged penalty
+term μ̄β_p(1 − |r_s|²) of eq. fila_T makes it unstable beyond β_p·Δt ≈ 0.5 (Δt ≈ 5e-3 at β_p = 100),
+where it is still ~6 % off the converged growth rate. This scheme removes both limits:
+
+* **Tension in the coupled solve.** T^{k+1} is an unknown next to r^{k+1} (3N + 5 unknowns): eq.
+  fila_T is imposed at step k+1 with its penalty linearised implicitly,
+  |r_s^{k+1}|² ≈ 2 r_s*·r_s^{k+1} − |r_s*|², so the decay of the extensibility error at the rate 2β_p
+  is treated implicitly (A-stable) instead of explicitly. The products T r_ss and T_s r_s of eq.
+  fila_pos and T r_s of eq. num_force_free are linearised about (T^k, r*): T r_ss ≈ T^{k+1} r_ss* +
+  T^k r_ss^{k+1} − T^k r_ss*, an O(Δt³) error per step.
+* **BDF2** for r, x_p, θ, P_Q, P_3: (3X^{k+1} − 4X^k + X^{k−1}) / (2Δt) = rhs^{k+1}, with the explicit
+  coefficients (the tangent of the projection term c(r_s·r_ssss)r_s, |r_ss|² and the curvature terms
+  of eq. fila_T, θ̌ of eq. num_torque_free_dis) extrapolated to second order,
+  r* = 2r^k − r^{k−1}, θ* = 2θ^k − θ^{k−1} (as Tornberg & Shelley 2004, §4, do for the tangent).
+  The clamp eq. num_fix_tangent and the dipole eqs. num_PQ3 use sin θ^{k+1}, cos θ^{k+1} linearised
+  about θ*, where θ^{k+1} = (4θ^k − θ^{k−1} + 2ΔtΩ^{k+1}) / 3; eq. num_bc_s0_1 uses x_p^{k+1} likewise.
+  The first step (no history) is the same system with backward-Euler coefficients.
+* The tension boundary condition at s = 0, 2c T_s + 6c r_ss·r_sss = −μ̄ r_s·r_t with r_s·r_t = r_s·U,
+  takes U^{k+1} implicitly (the paper's scheme lags it).
+
+For Δt → 0 at fixed N both schemes converge to the same semi-discrete solution; this one with error
+O(Δt²) (``tests/test_bdf2.py`` fits the order). Cost per step at N = 201 is ~2–3× the compiled
+paper step (a wider band: 3 unknowns per node); see ``benchmarks/work_precision.py`` for accuracy
+per unit of work. The state carries what BDF2 needs of step k−1 in :attr:`State.history`, so
+checkpoint and resume are exact.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from ..params import Numerics, Params
+from ..physics import quincke
+from ._jit import warn_once
+from .banded import pattern_extents
+from .fd import Grid
+from .fast import stencil_arrays
+from .stepper import N_PARTICLE, State, _tangent
+
+__all__ = ["BDF2Stepper"]
+
+#: Pivoting threshold of the coupled solve (see :mod:`.banded`).
+PIVOT_TAU = 0.1
+
+
+def _kernels():
+    mod = importlib.import_module("elastoquincke.numerics._bdf2_kernels")
+    if not mod.HAVE_NUMBA:
+        warn_once(
+            "bdf2-python",
+            "elastoquincke: numba is unavailable; the bdf2 scheme runs its kernels as plain Python "
+            "(~1000x slower). Install numba (pip install numba), or use scheme='paper'.",
+        )
+    return mod
+
+
+class BDF2Stepper:
+    """Second-order BDF scheme with the tension solved together with the shape (module docstring)."""
+
+    model = "full"
+    backend = "numba"
+
+    def __init__(self, params: Params, numerics: Numerics):
+        self.params = params
+        self.numerics = numerics
+        self.dt = numerics.dt
+        self.grid = Grid(numerics.n)
+        self._k = _kernels()
+        from . import _paper_kernels
+
+        self._pk = _paper_kernels
+        self.backend = "numba" if self._k.HAVE_NUMBA else "python"
+        self._setup()
+
+    def _setup(self) -> None:
+        p, g = self.params, self.grid
+        n, h = g.n, g.h
+        nu = 3 * n + N_PARTICLE
+        self.n_unknowns = nu
+        self._SS, self._SW = stencil_arrays(g)
+        s3 = h**3
+        self._co = np.array(
+            [h, p.mu, p.c, p.beta_p, p.kappa, p.eta, p.E, p.alpha, -p.translational_drag * s3,
+             h / max(p.alpha, h), 1.0 / self.dt, self.dt, PIVOT_TAU]
+        )
+        # sparsity pattern: a dry run of the assembly in pattern mode
+        cap = 40 * nu
+        rows = np.zeros(cap, dtype=np.int64)
+        cols = np.zeros(cap, dtype=np.int64)
+        b = np.zeros(nu)
+        dummy = np.zeros((1, 1))
+        r0 = (p.alpha + g.s)[:, None] * _tangent(0.0)[None, :]
+        m = self._k.bdf_system(r0, r0, np.zeros(n), 0.0, 0.0, 0.0, 0.0, np.zeros(2), self._co, self._SS,
+                               self._SW, 0, 0, rows, cols, dummy, b)
+        kl, ku, ext0, lastrow = pattern_extents(rows[:m], cols[:m], nu)
+        self._kl, self._ku = kl, ku
+        self._ext0, self._lastrow = ext0, lastrow
+        self._M = np.zeros((nu, 2 * kl + ku + 1))
+        self._ext = np.zeros(nu, dtype=np.int64)
+        self._b = np.zeros(nu)
+        self._rows, self._cols = rows, cols
+        self._work = np.zeros(4 * n + 2 + nu)
+        o_T = N_PARTICLE + 2 * n
+        o_x = o_T + n
+        o_h = o_x + 3
+        self._sl = (slice(N_PARTICLE, o_T), slice(o_T, o_x), slice(o_x, o_x + 2), o_x + 2,
+                    slice(o_h, o_h + 2 * n + 4), o_h + 2 * n + 4)
+
+    def initial_state(self) -> State:
+        """Straight filament along −e_p, clamped at the sphere surface; dipole of eq. bp_perturb."""
+        p, nm = self.params, self.numerics
+        th = nm.theta0
+        pq, p3 = quincke.initial_dipole(p, th, nm.eps_P)
+        r = (p.alpha + self.grid.s)[:, None] * _tangent(th)[None, :]
+        return State(
+            t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, r=r, tension=np.zeros(self.grid.n),
+            theta_check=th,
+        )
+
+    def step(self, st: State) -> State:
+        """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2."""
+        n = self.grid.n
+        hist = st.history
+        if hist is None:
+            order, r_prev, xp_prev, pq_prev, p3_prev = 1, st.r, st.x_p, st.P_Q, st.P_3
+        else:
+            order = 2
+            r_prev = hist[: 2 * n].reshape(n, 2)
+            xp_prev = hist[2 * n : 2 * n + 2]
+            pq_prev, p3_prev = float(hist[2 * n + 2]), float(hist[2 * n + 3])
+        out = self._k.bdf_step(
+            st.r, r_prev, st.tension, st.theta, st.theta_prev, st.P_Q, st.P_3, pq_prev, p3_prev,
+            st.x_p, xp_prev, order, self._co, self._SS, self._SW, self._kl, self._ext0, self._lastrow,
+            self._M, self._ext, self._b, self._rows, self._cols, self._work,
+        )
+        s_r, s_T, s_x, i_th, s_h, i_thc = self._sl
+        return State(
+            t=(st.step + 1) * self.dt,
+            step=st.step + 1,
+            theta=float(out[i_th]),
+            theta_prev=st.theta,
+            P_Q=float(out[3]),
+            P_3=float(out[4]),
+            omega=float(out[2]),
+            x_p=out[s_x],
+            U=out[:2],
+            r=out[s_r].reshape(n, 2),
+            tension=out[s_T],
+            theta_check=float(out[i_thc]),
+            history=out[s_h],
+        )
+
+    def diagnostics(self, st: State) -> dict[str, float]:
+        """Torques on the particle (with θ̌ = 2θ^k − θ^{k−1}), base tension, inextensibility error."""
+        p = self.params
+        el, err = self._pk.paper_diagnostics(st.r, self._SS, self._SW, st.theta_check, p.alpha)
+        return {
+            "torque_elastic": el,
+            "torque_electric": quincke.electric_torque(p, st.theta_check, st.P_Q, st.P_3),
+            "torque_hydro": -p.eta * st.omega,
+            "tension_base": float(st.tension[0]),
+            "inextensibility_error": err,
+        }

@@ -1,0 +1,143 @@
+"""``elastoquincke minimal ...`` end to end through click's CliRunner."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+
+from elastoquincke.cli import main
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+def _json(result):
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout.strip().splitlines()[-1])
+
+
+def test_run_json_and_netcdf(runner, tmp_path):
+    out = tmp_path / "run.nc"
+    r = runner.invoke(
+        main,
+        [
+            "minimal",
+            "run",
+            "--E",
+            "1.5",
+            "--alpha",
+            "0.3",
+            "--mu",
+            "3000",
+            "--t-end",
+            "4000",
+            "--out",
+            str(out),
+            "--json",
+        ],
+    )
+    obj = _json(r)
+    for k in ("regime", "omega_amplitude", "omega1_amplitude", "omega_mean", "period"):
+        assert k in obj
+    assert obj["regime"] == "oscillating"
+    assert obj["period"] == pytest.approx(45.0716, rel=1e-4)  # tests/test_minimal_sim.py limit cycle
+    ds = xr.open_dataset(out, engine="h5netcdf")
+    assert ds.attrs["model"] == "minimal" and ds.attrs["mu"] == 3000.0
+    ds.close()
+
+
+def test_lsa_json_single_and_range(runner, tmp_path):
+    obj = _json(
+        runner.invoke(main, ["minimal", "lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "2000", "--json"])
+    )
+    # Appendix D at μ̆ = 2000: σ = −0.0205625 ± 0.207640 i (corrected eq. sigma_linker)
+    assert obj["sigma_r"] == pytest.approx(-0.02056246, rel=1e-6)
+    assert obj["sigma_i"] == pytest.approx(0.20764004, rel=1e-6)
+    png = tmp_path / "b.png"
+    r = runner.invoke(
+        main,
+        [
+            "minimal",
+            "lsa",
+            "--E",
+            "1.5",
+            "--alpha",
+            "0.3",
+            "--mu",
+            "100:5000:50",
+            "--json",
+            "--plot",
+            str(png),
+        ],
+    )
+    obj = _json(r)
+    assert len(obj["rows"]) == 99 and png.stat().st_size > 10_000
+    r = runner.invoke(main, ["minimal", "lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100,200"])
+    assert r.exit_code == 0 and "sigma_r" in r.stdout.splitlines()[0]
+
+
+def test_critical_json(runner):
+    obj = _json(runner.invoke(main, ["minimal", "critical", "--E", "1.5", "--alpha", "0.3", "--json"]))
+    assert obj["mu_cri0"] == pytest.approx(345, abs=1)  # §5.3
+    assert obj["mu_cri1"] == pytest.approx(2513, rel=1e-3)  # §5.3
+    assert "mu_cri2" not in obj
+
+
+def test_diagram_small(runner, tmp_path):
+    png, nc = tmp_path / "a.png", tmp_path / "a.nc"
+    r = runner.invoke(
+        main,
+        [
+            "minimal",
+            "diagram",
+            "--E",
+            "1.5",
+            "--alpha",
+            "0.3",
+            "--mu",
+            "3000,5000",
+            "--fast",
+            "--workers",
+            "1",
+            "--no-progress",
+            "--out",
+            str(png),
+            "--data",
+            str(nc),
+            "--json",
+        ],
+    )
+    obj = _json(r)
+    assert [p["regime"] for p in obj["points"]] == ["oscillating", "spinning"]
+    assert png.stat().st_size > 10_000
+    ds = xr.open_dataset(nc, engine="h5netcdf")
+    assert list(ds["regime"].values) == ["oscillating", "spinning"]
+    ds.close()
+
+
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (["run", "--E", "1.5", "--alpha", "-0.3", "--mu", "3000"], "alpha"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "0"], "mu"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "-5"], "t_end"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--rtol", "0"], "rtol"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--method", "Euler"], "method"),
+        (["run", "--E", "abc", "--alpha", "0.3", "--mu", "3000"], "E"),
+        (["run", "--alpha", "0.3", "--mu", "3000"], "E"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "5:1:1"], "mu"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "x"], "mu"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--eps", "0.9"], "eps"),
+        (["critical", "--E", "-1", "--alpha", "0.3"], "E"),
+        (["diagram", "--E", "1.5", "--alpha", "0.3", "--workers", "0"], "workers"),
+    ],
+)
+def test_bad_input_is_a_usage_error(runner, args, name):
+    r = runner.invoke(main, ["minimal", *args])
+    assert r.exit_code == 2, r.output
+    assert name in r.output

@@ -1,0 +1,213 @@
+"""Sweeps: grids and keys, failed points, kill/restart of the CLI, local pool vs a Dask LocalCluster.
+
+Every run here is tiny (N = 21, t_end of a few time units, dt = 5e-3): the tests check the bookkeeping
+of :mod:`elastoquincke.sweep`, not the physics.
+"""
+
+from __future__ import annotations
+
+import collections
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from elastoquincke.cli import main
+from elastoquincke.params import ParameterError
+from elastoquincke.sweep import (
+    TABLE_COLUMNS,
+    Point,
+    Store,
+    decimate_indices,
+    grid,
+    load_manifest,
+    load_table,
+    point_key,
+    run_sweep,
+)
+
+TINY = {"alpha": 0.3, "n": 21, "dt": 5e-3, "t_end": 2.0}
+
+
+def _log(out: Path) -> list[dict]:
+    path = out / "log.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines()] if path.exists() else []
+
+
+# ---- grids and keys ---------------------------------------------------------------------------------
+def test_grid_is_the_product_in_canonical_order():
+    pts = grid({"mu": [600, 635], "E": [1.2, 1.5]}, {"alpha": 0.3})
+    # E comes before mu in the canonical axis order, and the last axis varies fastest
+    assert [(p.params.E, p.params.mu) for p in pts] == [(1.2, 600), (1.2, 635), (1.5, 600), (1.5, 635)]
+    # a value given twice is one point
+    assert len(grid({"mu": [600, 600.0]}, {"E": 1.5, "alpha": 0.3})) == 1
+
+
+def test_keys_are_stable_and_canonical():
+    # a range of 0.1 steps gives 0.30000000000000004; after canonical rounding it is the point 0.3
+    a = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.1 * 3})
+    b = Point.from_values({"E": 1.5, "mu": 635.0, "alpha": 0.3})
+    assert a.params.alpha == 0.3 and a.key == b.key
+    # the key depends on every parameter, numerics included
+    c = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "dt": 2.5e-3})
+    assert c.key != b.key
+    # readable prefix + digest: the same parameters always name the same file
+    assert b.key.startswith("E1.5_mu635_alpha0.3_")
+    assert b.key == point_key(b.params, b.numerics)
+
+
+def test_bad_axes_are_usage_errors():
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        grid({"muu": [1]}, {"E": 1.5, "alpha": 0.3, "mu": 1})
+    with pytest.raises(ParameterError, match="missing"):
+        grid({"mu": [600]}, {"alpha": 0.3})
+    with pytest.raises(ParameterError, match="alpha"):
+        grid({"mu": [600]}, {"E": 1.5, "alpha": -1})
+
+
+def test_decimation_keeps_extremes_and_ends():
+    t = np.linspace(0, 200, 40001)
+    x = np.sin(t) * np.exp(t / 100)
+    idx = decimate_indices(x, 1000)
+    assert idx.size <= 1000  # the budget is respected
+    assert idx[0] == 0 and idx[-1] == x.size - 1  # first and last samples are kept
+    # the global extremes survive (min/max per bin), unlike plain striding
+    assert x.argmax() in idx and x.argmin() in idx
+    assert np.all(np.diff(idx) > 0)  # in time order
+
+
+# ---- failures and restarts ---------------------------------------------------------------------------
+def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
+    out = tmp_path / "sw"
+    # beta_p*dt = 1 at dt = 1e-2: the filament collapses (simulator blow-up); dt = 5e-3 is fine
+    res = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, **{k: v for k, v in TINY.items()
+                                                                             if k != "dt"}}, workers=1)
+    tab = res.table.set_index("dt")
+    assert tab.loc[0.01, "status"] == "failed"  # recorded as failed ...
+    assert "blow-up" in tab.loc[0.01, "message"]  # ... with the simulator's message
+    assert tab.loc[0.01, "run_status"] == "blown_up"
+    assert tab.loc[0.005, "status"] == "completed"  # and the other point still ran
+    assert res.failed == 1 and res.computed == 2
+    # the table has the documented columns, named as the CLI names the parameters
+    assert list(load_table(out).columns) == list(TABLE_COLUMNS)
+    # a restart recomputes nothing, failed points included
+    again = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21,
+                                                       "t_end": 2.0}, workers=1)
+    assert again.computed == 0 and again.cached == 2
+    assert len(_log(out)) == 2
+    # unless asked to retry the failed ones (only those)
+    retry = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21,
+                                                       "t_end": 2.0}, workers=1, retry_failed=True)
+    assert retry.computed == 1 and retry.cached == 1
+
+
+def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
+    out = tmp_path / "sw"
+    cmd = [sys.executable, "-m", "elastoquincke.cli", "sweep", "--E", "1.5", "--mu", "500:850:50", "--alpha",
+           "0.3", "--n", "21", "--dt", "5e-3", "--t-end", "5", "--workers", "2", "--no-progress", "--out", str(out)]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
+    points_dir = out / "points"
+    deadline = time.monotonic() + 120
+    try:
+        while time.monotonic() < deadline:
+            if points_dir.exists() and any(points_dir.glob("*.nc")):
+                break
+            if proc.poll() is not None:
+                pytest.fail(f"the sweep ended before it could be killed: {proc.stderr.read().decode()[-2000:]}")
+            time.sleep(0.05)
+        else:
+            pytest.fail("no point finished within 120 s")
+        proc.send_signal(signal.SIGKILL)  # kill -9 of the driver, mid-sweep
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.stderr.close()
+    done_before = len(list(points_dir.glob("*.nc")))
+    # the kill came mid-sweep: some, not all, of the 8 points were finished
+    assert 1 <= done_before < 8
+    # restart with the same command
+    res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    keys = [p["key"] for p in load_manifest(out)["points"]]
+    assert len(keys) == 8
+    computed = collections.Counter(r["key"] for r in _log(out) if r["event"] == "computed")
+    # every point was computed exactly once over the two invocations: the restart recomputed none
+    assert set(computed) == set(keys) and max(computed.values()) == 1
+    # the restart reports the points it found finished
+    assert "already done" in res.stderr
+    tab = load_table(out)
+    assert len(tab) == 8 and (tab["status"] == "completed").all()  # the final table is complete
+    # each point file carries the run id of the one computation the log recorded
+    store = Store(out)
+    ids = {r["key"]: r["run_id"] for r in _log(out)}
+    for k in keys:
+        assert store.read_row(k)["run_id"] == ids[k]
+    assert not list((out / "partial").glob("*.nc"))  # no unfinished run left behind
+
+
+# ---- where points run -----------------------------------------------------------------------------------
+def _comparable(df):
+    # wall time is the only column that legitimately differs between two runs of the same points
+    return df.drop(columns=["wall_time_s"]).reset_index(drop=True)
+
+
+def test_dask_localcluster_gives_the_same_table_as_the_local_pool(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    axes = ["--E", "1.5", "--mu", "600,2000", "--alpha", "0.3", "--n", "21", "--dt", "5e-3,1e-2", "--t-end", "2"]
+    runner = CliRunner()
+    local = runner.invoke(main, ["sweep", *axes, "--workers", "2", "--no-progress", "--out", str(tmp_path / "pool")])
+    assert local.exit_code == 0, local.output
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                                  dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://")
+        remote = runner.invoke(main, ["sweep", *axes, "--scheduler", cluster.scheduler_address, "--no-progress",
+                                      "--json", "--out", str(tmp_path / "dask")])
+    assert remote.exit_code == 0, remote.output
+    info = json.loads(remote.stdout.strip().splitlines()[-1])
+    assert info["computed"] == 4 and "dask" in info["runner"]  # the cluster computed the points itself
+    a, b = load_table(tmp_path / "pool"), load_table(tmp_path / "dask")
+    # the same points in the same order with the same results (the simulator is deterministic)
+    assert a["key"].tolist() == b["key"].tolist()
+    import pandas as pd
+
+    pd.testing.assert_frame_equal(_comparable(a), _comparable(b))
+    assert (a["status"] == "failed").sum() == 2  # dt = 1e-2 blows up on both
+
+
+def test_cli_sweep_continues_from_the_manifest_alone(tmp_path):
+    out = tmp_path / "sw"
+    runner = CliRunner()
+    r = runner.invoke(main, ["sweep", "--E", "1.5", "--mu", "600", "--alpha", "0.3", "--n", "21", "--t-end", "1",
+                             "--workers", "1", "--no-progress", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    r2 = runner.invoke(main, ["sweep", "--out", str(out), "--workers", "1", "--no-progress", "--json"])
+    assert r2.exit_code == 0, r2.output
+    info = json.loads(r2.stdout.strip().splitlines()[-1])
+    # `sweep --out DIR` alone re-reads DIR/manifest.json and finds the point done
+    assert info["n_points"] == 1 and info["cached"] == 1 and info["computed"] == 0
+    # a bad range is a usage error naming the flag
+    r3 = runner.invoke(main, ["sweep", "--E", "1.5", "--mu", "900:600:10", "--alpha", "0.3", "--out", str(out)])
+    assert r3.exit_code == 2 and "--mu" in r3.output
+
+
+def test_point_file_keeps_a_decimated_series_and_the_summary(tmp_path):
+    out = tmp_path / "sw"
+    res = run_sweep({"mu": [2000.0]}, out, base={"E": 1.5, **TINY, "t_end": 3.0}, workers=1, series_samples=50)
+    key = res.table["key"][0]
+    ds = Store(out).open_point(key)
+    # small files: at most series_samples samples of omega and the trajectory
+    assert ds.sizes["t"] <= 50 and {"omega", "y_p", "z_p"} <= set(ds.data_vars)
+    assert ds["t"].values[-1] == pytest.approx(3.0)  # the last sample is kept
+    assert ds.attrs["summary"]["status"] == "completed"  # the whole summary is stored with the point
+    assert not (out / "runs" / f"{key}.nc").exists()  # --no-keep-runs is the default
+    assert math.isclose(ds.attrs["mu"], 2000.0)
