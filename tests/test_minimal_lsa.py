@@ -101,9 +101,10 @@ def test_spinning_branch_and_fold():
         assert Om == pytest.approx(s.Omega, rel=1e-10) and abs(Om1) < 1e-12
 
 
-def test_spinning_lone_sphere_limit():
-    # tiny α with huge rods' spring? Check instead the lab dipole relation: electric torque of the
-    # steady dipole κ²η̄Ē²Ω/(κ²+Ω²) balances the mechanics (eq. non_omega_QR form for the sphere).
+def test_spinning_dipole_steady_in_lab_frame():
+    # the lab-frame dipole of a steadily spinning state solves 0 = Ω e_x × P − κ(P + κη̄Ē e_z), so the
+    # electric torque is the Quincke torque κ²η̄Ē²Ω/(κ²+Ω²); the rods slow the spin below Ω_QR
+    # (eq. non_omega_QR).
     p = Params(E=1.5, mu=5000.0, alpha=0.3)
     s = lsa.spinning_state(p)
     k, eta, E = p.kappa, p.eta, p.E

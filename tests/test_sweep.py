@@ -88,8 +88,12 @@ def test_decimation_keeps_extremes_and_ends():
 def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     out = tmp_path / "sw"
     # beta_p*dt = 1 at dt = 1e-2: the filament collapses (simulator blow-up); dt = 5e-3 is fine
-    res = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, **{k: v for k, v in TINY.items()
-                                                                             if k != "dt"}}, workers=1)
+    res = run_sweep(
+        {"dt": [1e-2, 5e-3]},
+        out,
+        base={"E": 1.5, "mu": 600.0, **{k: v for k, v in TINY.items() if k != "dt"}},
+        workers=1,
+    )
     tab = res.table.set_index("dt")
     assert tab.loc[0.01, "status"] == "failed"  # recorded as failed ...
     assert "blow-up" in tab.loc[0.01, "message"]  # ... with the simulator's message
@@ -99,20 +103,50 @@ def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     # the table has the documented columns, named as the CLI names the parameters
     assert list(load_table(out).columns) == list(TABLE_COLUMNS)
     # a restart recomputes nothing, failed points included
-    again = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21,
-                                                       "t_end": 2.0}, workers=1)
+    again = run_sweep(
+        {"dt": [1e-2, 5e-3]},
+        out,
+        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0},
+        workers=1,
+    )
     assert again.computed == 0 and again.cached == 2
     assert len(_log(out)) == 2
     # unless asked to retry the failed ones (only those)
-    retry = run_sweep({"dt": [1e-2, 5e-3]}, out, base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21,
-                                                       "t_end": 2.0}, workers=1, retry_failed=True)
+    retry = run_sweep(
+        {"dt": [1e-2, 5e-3]},
+        out,
+        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0},
+        workers=1,
+        retry_failed=True,
+    )
     assert retry.computed == 1 and retry.cached == 1
 
 
 def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
     out = tmp_path / "sw"
-    cmd = [sys.executable, "-m", "elastoquincke.cli", "sweep", "--E", "1.5", "--mu", "500:850:50", "--alpha",
-           "0.3", "--n", "21", "--dt", "5e-3", "--t-end", "5", "--workers", "2", "--no-progress", "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "elastoquincke.cli",
+        "sweep",
+        "--E",
+        "1.5",
+        "--mu",
+        "500:750:50",
+        "--alpha",
+        "0.3",
+        "--n",
+        "21",
+        "--dt",
+        "5e-3",
+        "--t-end",
+        "4",
+        "--workers",
+        "2",
+        "--no-progress",
+        "--out",
+        str(out),
+    ]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     points_dir = out / "points"
@@ -122,7 +156,9 @@ def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
             if points_dir.exists() and any(points_dir.glob("*.nc")):
                 break
             if proc.poll() is not None:
-                pytest.fail(f"the sweep ended before it could be killed: {proc.stderr.read().decode()[-2000:]}")
+                pytest.fail(
+                    f"the sweep ended before it could be killed: {proc.stderr.read().decode()[-2000:]}"
+                )
             time.sleep(0.05)
         else:
             pytest.fail("no point finished within 120 s")
@@ -133,20 +169,20 @@ def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
             proc.kill()
         proc.stderr.close()
     done_before = len(list(points_dir.glob("*.nc")))
-    # the kill came mid-sweep: some, not all, of the 8 points were finished
-    assert 1 <= done_before < 8
+    # the kill came mid-sweep: some, not all, of the 6 points were finished
+    assert 1 <= done_before < 6
     # restart with the same command
     res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
     assert res.returncode == 0, res.stderr[-2000:]
     keys = [p["key"] for p in load_manifest(out)["points"]]
-    assert len(keys) == 8
+    assert len(keys) == 6
     computed = collections.Counter(r["key"] for r in _log(out) if r["event"] == "computed")
     # every point was computed exactly once over the two invocations: the restart recomputed none
     assert set(computed) == set(keys) and max(computed.values()) == 1
     # the restart reports the points it found finished
     assert "already done" in res.stderr
     tab = load_table(out)
-    assert len(tab) == 8 and (tab["status"] == "completed").all()  # the final table is complete
+    assert len(tab) == 6 and (tab["status"] == "completed").all()  # the final table is complete
     # each point file carries the run id of the one computation the log recorded
     store = Store(out)
     ids = {r["key"]: r["run_id"] for r in _log(out)}
@@ -163,15 +199,42 @@ def _comparable(df):
 
 def test_dask_localcluster_gives_the_same_table_as_the_local_pool(tmp_path):
     distributed = pytest.importorskip("distributed")
-    axes = ["--E", "1.5", "--mu", "600,2000", "--alpha", "0.3", "--n", "21", "--dt", "5e-3,1e-2", "--t-end", "2"]
+    axes = [
+        "--E",
+        "1.5",
+        "--mu",
+        "600,2000",
+        "--alpha",
+        "0.3",
+        "--n",
+        "21",
+        "--dt",
+        "5e-3,1e-2",
+        "--t-end",
+        "2",
+    ]
     runner = CliRunner()
-    local = runner.invoke(main, ["sweep", *axes, "--workers", "2", "--no-progress", "--out", str(tmp_path / "pool")])
+    local = runner.invoke(
+        main, ["sweep", *axes, "--workers", "2", "--no-progress", "--out", str(tmp_path / "pool")]
+    )
     assert local.exit_code == 0, local.output
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=False, protocol="tcp", dashboard_address=None
+    ) as cluster:
         assert cluster.scheduler_address.startswith("tcp://")
-        remote = runner.invoke(main, ["sweep", *axes, "--scheduler", cluster.scheduler_address, "--no-progress",
-                                      "--json", "--out", str(tmp_path / "dask")])
+        remote = runner.invoke(
+            main,
+            [
+                "sweep",
+                *axes,
+                "--scheduler",
+                cluster.scheduler_address,
+                "--no-progress",
+                "--json",
+                "--out",
+                str(tmp_path / "dask"),
+            ],
+        )
     assert remote.exit_code == 0, remote.output
     info = json.loads(remote.stdout.strip().splitlines()[-1])
     assert info["computed"] == 4 and "dask" in info["runner"]  # the cluster computed the points itself
@@ -187,8 +250,27 @@ def test_dask_localcluster_gives_the_same_table_as_the_local_pool(tmp_path):
 def test_cli_sweep_continues_from_the_manifest_alone(tmp_path):
     out = tmp_path / "sw"
     runner = CliRunner()
-    r = runner.invoke(main, ["sweep", "--E", "1.5", "--mu", "600", "--alpha", "0.3", "--n", "21", "--t-end", "1",
-                             "--workers", "1", "--no-progress", "--out", str(out)])
+    r = runner.invoke(
+        main,
+        [
+            "sweep",
+            "--E",
+            "1.5",
+            "--mu",
+            "600",
+            "--alpha",
+            "0.3",
+            "--n",
+            "21",
+            "--t-end",
+            "1",
+            "--workers",
+            "1",
+            "--no-progress",
+            "--out",
+            str(out),
+        ],
+    )
     assert r.exit_code == 0, r.output
     r2 = runner.invoke(main, ["sweep", "--out", str(out), "--workers", "1", "--no-progress", "--json"])
     assert r2.exit_code == 0, r2.output
@@ -196,13 +278,17 @@ def test_cli_sweep_continues_from_the_manifest_alone(tmp_path):
     # `sweep --out DIR` alone re-reads DIR/manifest.json and finds the point done
     assert info["n_points"] == 1 and info["cached"] == 1 and info["computed"] == 0
     # a bad range is a usage error naming the flag
-    r3 = runner.invoke(main, ["sweep", "--E", "1.5", "--mu", "900:600:10", "--alpha", "0.3", "--out", str(out)])
+    r3 = runner.invoke(
+        main, ["sweep", "--E", "1.5", "--mu", "900:600:10", "--alpha", "0.3", "--out", str(out)]
+    )
     assert r3.exit_code == 2 and "--mu" in r3.output
 
 
 def test_point_file_keeps_a_decimated_series_and_the_summary(tmp_path):
     out = tmp_path / "sw"
-    res = run_sweep({"mu": [2000.0]}, out, base={"E": 1.5, **TINY, "t_end": 3.0}, workers=1, series_samples=50)
+    res = run_sweep(
+        {"mu": [2000.0]}, out, base={"E": 1.5, **TINY, "t_end": 3.0}, workers=1, series_samples=50
+    )
     key = res.table["key"][0]
     ds = Store(out).open_point(key)
     # small files: at most series_samples samples of omega and the trajectory

@@ -28,13 +28,21 @@ def _row(mu: float) -> dict:
     """A synthetic run: stationary below CRI1, oscillating with (Ω^mag)² = 1e-4 (μ − CRI1) up to CRI2,
     spinning above; undecided runs near CRI1 carry the sign of their growth rate."""
     if mu < CRI1:
-        reg, amp, gr = ("stationary", 0.0, -1e-3 * (CRI1 - mu)) if mu < CRI1 - 5 else ("undecided", math.nan, -1e-4)
+        reg, amp, gr = (
+            ("stationary", 0.0, -1e-3 * (CRI1 - mu)) if mu < CRI1 - 5 else ("undecided", math.nan, -1e-4)
+        )
     elif mu < CRI2:
         reg, amp, gr = "oscillating", math.sqrt(1e-4 * (mu - CRI1)), 1e-4 * (mu - CRI1)
     else:
         reg, amp, gr = "spinning", 0.6, math.nan
-    return {"mu": mu, "regime": reg, "omega_amplitude": amp, "growth_rate": gr, "growth_rate_stderr": 1e-6,
-            "status": "completed"}
+    return {
+        "mu": mu,
+        "regime": reg,
+        "omega_amplitude": amp,
+        "growth_rate": gr,
+        "growth_rate_stderr": 1e-6,
+        "status": "completed",
+    }
 
 
 def test_sides_follow_the_regimes():
@@ -82,19 +90,41 @@ def test_refinement_shrinks_both_brackets_to_the_tolerance():
 
 def test_amplitude_fit_recovers_the_hopf_point():
     rows = [_row(m) for m in np.linspace(620, 700, 6)]
-    fit = amplitude_fit(rows, lo=617.5)
+    fit = amplitude_fit(rows, lo=625.0)
     # (Ω^mag)² is exactly linear here, so the extrapolated onset is CRI1 to round-off, with R² = 1
     assert fit.mu_c == pytest.approx(CRI1, rel=1e-9)
     assert fit.r2 == pytest.approx(1.0, abs=1e-12)
-    assert fit.n_points == 5  # only points above lo count
+    assert fit.n_points == 5  # only points above lo count (620 is left out)
     assert amplitude_fit(rows[:1], lo=0.0) is None  # one point is no line
 
 
 def test_cli_thresholds_prints_the_brackets(tmp_path):
-    r = CliRunner().invoke(main, [
-        "thresholds", "--E", "1.5", "--alpha", "0.3", "--mu", "600,2000", "--n", "21", "--t-end", "1",
-        "--rounds", "0", "--fit-points", "0", "--workers", "1", "--no-progress", "--json", "--out", str(tmp_path / "th"),
-    ])
+    r = CliRunner().invoke(
+        main,
+        [
+            "thresholds",
+            "--E",
+            "1.5",
+            "--alpha",
+            "0.3",
+            "--mu",
+            "600,2000",
+            "--n",
+            "21",
+            "--t-end",
+            "1",
+            "--rounds",
+            "0",
+            "--fit-points",
+            "0",
+            "--workers",
+            "1",
+            "--no-progress",
+            "--json",
+            "--out",
+            str(tmp_path / "th"),
+        ],
+    )
     assert r.exit_code == 0, r.output
     d = json.loads(r.stdout.strip().splitlines()[-1])
     # the documented keys are there (runs this short decide nothing: the values may be null)

@@ -5,15 +5,17 @@ critical number μ̆_cri2 by bisection, and the data of Fig. 16.
 ``solve_ivp`` and returns a :class:`elastoquincke.result.Result` whose dataset has the layout of the
 full model (docs/conventions.md) with ``model="minimal"``.
 
-Integrator. The default is **DOP853 with rtol = 1e-10, atol = 1e-10** — chosen by measurement
-(docs/minimal.md, "Integrator"). On the limit cycle at (Ē, α, μ̆) = (1.5, 0.3, 3000), t ∈ [0, 4000],
-against a DOP853 reference at rtol = 1e-13, explicit DOP853 was the fastest method at every accuracy:
-the problem is not stiff (rates between κ ≈ 0.70 and 24|c|/μ̆ ≲ 1 for μ̆ ≳ 200), so the implicit
-methods (Radau, BDF — the paper's ode15s is a BDF/NDF code — and LSODA, which stays in its Adams
-mode) pay for finite-difference Jacobians and linear solves without any step-size gain. rtol = 1e-10
-gives period and amplitude to ~1e-10 and the phase after 4000 time units to ~1e-7 for about 2 s;
-see the table in docs/minimal.md. For μ̆ ≲ 50 the spring rate 24|c|/μ̆ grows and the problem becomes
-stiff: pass ``method="LSODA"`` (or Radau) there.
+Integrator. The default is **DOP853 with rtol = atol = 1e-10**, chosen by measurement (table in
+docs/minimal.md, "Integrator"): on the limit cycle at (Ē, α, μ̆) = (1.5, 0.3, 3000), t ∈ [0, 4000],
+against a DOP853 reference at rtol = 1e-13, DOP853 at 1e-10 needs 61k right-hand-side evaluations for a
+phase error of 9e-9 and period/amplitude errors ≤ 2e-10; LSODA at 1e-10 needs 40k but its phase error is
+60× larger (5e-7); RK45 needs 116k for 6e-8; BDF (the family of the paper's MATLAB ode15s) 86k for 1e-6;
+Radau 409k for 1.4e-8. The problem is not stiff for μ̆ ≳ 50 (rates between |σ_r| ≪ 1 and κ ≈ 0.70), so
+the implicit methods pay for Jacobians and LU solves without a step-size gain. Two exceptions, both
+measured: for small μ̆ the spring makes it stiff (σ ≈ −40 at μ̆ = 10: LSODA 30× cheaper) and once a
+run has settled on a fixed point of the reduced system (stationary or steadily spinning) LSODA, which
+switches to BDF, is 4–5× cheaper at the same tolerance — :func:`diagram_point` uses LSODA; pass
+``method="LSODA"`` for μ̆ ≲ 50.
 
 Initial state (§5.1). θ(0) = ``theta0`` (default 0), θ₁(0) = 0, and the dipole of §5.1 (the
 instantaneous polarisation P^∞, same as eq. bp_perturb) plus the full model's kick ε_P|P^∞| added to
@@ -61,6 +63,7 @@ __all__ = [
     "diagram_dataset",
     "plot_diagram",
     "plot_dispersion",
+    "plot_figure16",
 ]
 
 DEFAULT_METHOD = "DOP853"
@@ -571,12 +574,26 @@ def find_mu_cri2(
 
 
 def diagram_point(
-    E: float, alpha: float, mu: float, *, t_end: float | None = None, initial: Any = None, **kw
+    E: float,
+    alpha: float,
+    mu: float,
+    *,
+    t_end: float | None = None,
+    initial: Any = None,
+    method: str = "LSODA",
+    **kw,
 ) -> dict[str, Any]:
-    """One point of Fig. 16a: regime and the magnitudes Ω^mag, Ω₁^mag (max |·| over the last 10 %)."""
+    """One point of Fig. 16a: regime and the magnitudes Ω^mag, Ω₁^mag (max |·| over the last 10 %).
+
+    Default LSODA at rtol = atol = 1e-10: on stationary and spinning points it needs 4–5× fewer
+    evaluations than DOP853 (it switches to BDF once the state settles), and the cycle amplitude is
+    still right to 4e-9 and the spinning Ω to 2e-10 (docs/minimal.md), ample for a diagram;
+    :func:`compute_diagram` picks per point (``_diagram_method``)."""
     p = Params(E=E, mu=mu, alpha=alpha, **kw)
     te = recommended_t_end(p) if t_end is None else t_end
-    res = simulate_minimal(p, t_end=te, save_every=0.1, initial=initial)
+    cpu0 = time.process_time()
+    res = simulate_minimal(p, t_end=te, save_every=0.1, initial=initial, method=method)
+    out_method = method
     w = _window(res.dataset, 0.1)
     regime, reason = classify_minimal(res.dataset)
     return {
@@ -587,7 +604,9 @@ def diagram_point(
         "omega_magnitude": float(np.max(np.abs(w["omega"].values))),
         "omega1_magnitude": float(np.max(np.abs(w["omega1"].values))),
         "omega_mean": float(w["omega"].mean()),
+        "method": out_method,
         "wall_time": res.wall_time,
+        "cpu_time": time.process_time() - cpu0,
     }
 
 
@@ -645,11 +664,23 @@ def simulated_growth_rate(
 # --------------------------------------------------------------------------------------------------
 # Fig. 16: diagram (panel a) and dispersion (panel b)
 # --------------------------------------------------------------------------------------------------
+def _diagram_method(p: Params) -> str:
+    """Integrator for one diagram point, by measured CPU time (docs/minimal.md, §4): LSODA where the
+    run settles on a fixed point of the reduced system — fast decay to the stationary state
+    (σ_r < −0.01) or a spinning state exists (μ̆ > μ̆_sn; 4× cheaper there) — else DOP853, which is
+    1.6× cheaper on the slowly growing small oscillations just above μ̆_cri1."""
+    from .theory.minimal_lsa import leading_growth_rate, spinning_state
+
+    if leading_growth_rate(p).real < -0.01 or spinning_state(p) is not None:
+        return "LSODA"
+    return "DOP853"
+
+
 def _diagram_worker(args):
     E, alpha, mu, fast, kw = args
     p = Params(E=E, mu=mu, alpha=alpha, **kw)
     te = recommended_t_end(p, base=3000.0 if fast else 5000.0, cap=12000.0 if fast else 40000.0)
-    return diagram_point(E, alpha, mu, t_end=te, **kw)
+    return diagram_point(E, alpha, mu, t_end=te, method=_diagram_method(p), **kw)
 
 
 def compute_diagram(
@@ -726,7 +757,7 @@ def plot_diagram(
 
     own = ax is None
     if own:
-        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
     mu = np.array([p["mu"] for p in points], dtype=float)
     order = np.argsort(mu)
     mu = mu[order]
@@ -769,7 +800,7 @@ def plot_diagram(
         Patch(color="tab:blue", alpha=0.25, label="wiggling"),
         Patch(color="tab:red", alpha=0.25, label="steady spinning"),
     ]
-    ax.legend(handles=handles, fontsize=7, loc="center left")
+    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
     ax.set_xlabel(r"$\breve\mu$")
     ax.set_ylabel(r"$\bar\Omega^{mag}$, $\bar\Omega_1^{mag}$")
     ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)
@@ -778,6 +809,25 @@ def plot_diagram(
         fig.savefig(path, dpi=150)
         plt.close(fig)
     return ax
+
+
+def plot_figure16(E: float, alpha: float, points: list[dict[str, Any]], path, *, mus_lsa=None,
+                  n_sim: int = 9, mu_cri2: float | None = None, **kw) -> None:
+    """Both panels of Fig. 16: (a) :func:`plot_diagram`, (b) :func:`plot_dispersion`."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12.0, 4.8))
+    plot_diagram(E, alpha, points, None, ax=a, mu_cri2=mu_cri2, **kw)
+    mus_lsa = np.arange(100.0, 5000.0 + 1e-9, 50.0) if mus_lsa is None else mus_lsa
+    plot_dispersion(E, alpha, mus_lsa, None, ax=b, n_sim=n_sim, **kw)
+    a.set_title("(a) " + a.get_title(), fontsize=9)
+    b.set_title("(b) " + b.get_title(), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
 
 
 def plot_dispersion(E: float, alpha: float, mus, path, *, n_sim: int = 0, ax=None, **kw):

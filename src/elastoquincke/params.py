@@ -39,8 +39,10 @@ __all__ = [
 #: stencils near each end use six points and the interior equations need at least two interior nodes.
 MIN_GRID_POINTS = 9
 
-#: Time schemes the simulator knows (see :mod:`elastoquincke.numerics.stepper`).
-SCHEMES = ("paper",)
+#: Time schemes the simulator knows: ``"bdf2"`` (second order, tension implicit:
+#: :mod:`elastoquincke.numerics.bdf2`) and ``"paper"`` (Appendix A: backward Euler, lagged tension:
+#: :mod:`elastoquincke.numerics.stepper`).
+SCHEMES = ("bdf2", "paper")
 
 #: eps must keep c = 1 + 2 log(eps) < 0, i.e. eps < exp(-1/2).
 EPS_MAX = math.exp(-0.5)

@@ -132,8 +132,13 @@ TABLE_INTERVAL_S = 30.0
 #: Temporary files older than this are left-overs of killed writers and are removed.
 STALE_TMP_S = 3600.0
 
-_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS",
-               "VECLIB_MAXIMUM_THREADS")
+_THREAD_ENV = (
+    "OMP_NUM_THREADS",
+    "OPENBLAS_NUM_THREADS",
+    "MKL_NUM_THREADS",
+    "NUMBA_NUM_THREADS",
+    "VECLIB_MAXIMUM_THREADS",
+)
 
 
 # --------------------------------------------------------------------------------------------------
@@ -250,7 +255,9 @@ def _axis_values(name: str, values: Any) -> list[Any]:
     return out
 
 
-def grid(axes: Mapping[str, Any], base: Mapping[str, Any] | None = None, *, model: str = "full") -> list[Point]:
+def grid(
+    axes: Mapping[str, Any], base: Mapping[str, Any] | None = None, *, model: str = "full"
+) -> list[Point]:
     """The product of ``axes`` (name → value or list of values) over ``base`` (fixed values).
 
     Axes are taken in the canonical order of :data:`AXIS_NAMES` (``E``, ``mu``, ``alpha``, … ``n``,
@@ -569,8 +576,9 @@ def _run_minimal(point: Point):
     nm = point.numerics
     _IN_SIMULATION = True
     try:
-        return simulate_minimal(point.params, t_end=nm.t_end, theta0=nm.theta0, eps_P=nm.eps_P,
-                                save_every=nm.save_every)
+        return simulate_minimal(
+            point.params, t_end=nm.t_end, theta0=nm.theta0, eps_P=nm.eps_P, save_every=nm.save_every
+        )
     finally:
         _IN_SIMULATION = False
 
@@ -638,10 +646,21 @@ def _point_attrs(point_values: Mapping[str, Any], model: str, key: str) -> dict[
     return attrs
 
 
-def record_point(store: Store, task: Mapping[str, Any], *, status: str, run_status: str, message: str,
-                 summary: Mapping[str, Any] | None = None, ds=None, run_id: str | None = None,
-                 wall_time: float = math.nan, has_run: bool = False, extra: Mapping[str, Any] | None = None,
-                 log_event: str = "computed") -> dict[str, Any]:
+def record_point(
+    store: Store,
+    task: Mapping[str, Any],
+    *,
+    status: str,
+    run_status: str,
+    message: str,
+    summary: Mapping[str, Any] | None = None,
+    ds=None,
+    run_id: str | None = None,
+    wall_time: float = math.nan,
+    has_run: bool = False,
+    extra: Mapping[str, Any] | None = None,
+    log_event: str = "computed",
+) -> dict[str, Any]:
     """Write the point file of ``task`` (atomically), append the log line and return the table row."""
     key = task["key"]
     run_id = run_id or uuid.uuid4().hex
@@ -659,19 +678,37 @@ def record_point(store: Store, task: Mapping[str, Any], *, status: str, run_stat
                 series[name] = np.asarray(ds[name].values, dtype=float)[idx]
     attrs = _point_attrs(task["values"], task.get("model", "full"), key)
     attrs.update(
-        status=status, run_status=run_status, message=str(message), wall_time_s=float(wall_time),
-        t_reached=t_reached, run_id=run_id, host=socket.gethostname(), pid=os.getpid(),
-        finished_at=datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        has_run=int(has_run), summary=json.dumps(_json_safe(summary)),
-        series_decimation=f"min/max of omega in bins, at most {task.get('series_samples', DEFAULT_SERIES_SAMPLES)} samples",
+        status=status,
+        run_status=run_status,
+        message=str(message),
+        wall_time_s=float(wall_time),
+        t_reached=t_reached,
+        run_id=run_id,
+        host=socket.gethostname(),
+        pid=os.getpid(),
+        finished_at=datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        has_run=int(has_run),
+        summary=json.dumps(_json_safe(summary)),
+        series_decimation="min/max of omega in bins, at most "
+        f"{task.get('series_samples', DEFAULT_SERIES_SAMPLES)} samples",
     )
     for k, v in (extra or {}).items():
         attrs[k] = v
     store.points_dir.mkdir(parents=True, exist_ok=True)
     _write_point_file(store.point_path(key), attrs, series)
-    _append_log(store, {"event": log_event, "key": key, "run_id": run_id, "status": status,
-                        "host": attrs["host"], "pid": attrs["pid"], "wall_time_s": wall_time,
-                        "finished_at": attrs["finished_at"]})
+    _append_log(
+        store,
+        {
+            "event": log_event,
+            "key": key,
+            "run_id": run_id,
+            "status": status,
+            "host": attrs["host"],
+            "pid": attrs["pid"],
+            "wall_time_s": wall_time,
+            "finished_at": attrs["finished_at"],
+        },
+    )
     return read_point_row(store.point_path(key))
 
 
@@ -750,8 +787,19 @@ def _compute_locked(task: Mapping[str, Any], store: Store) -> dict[str, Any]:
             os.replace(partial, run_path)  # the run file first: a point file never names a missing run
             has_run = True
         _remove_partial(partial)
-    row = record_point(store, task, status=status, run_status=run_status, message=message, summary=summary,
-                       ds=ds, run_id=run_id, wall_time=wall, has_run=has_run, extra=extra)
+    row = record_point(
+        store,
+        task,
+        status=status,
+        run_status=run_status,
+        message=message,
+        summary=summary,
+        ds=ds,
+        run_id=run_id,
+        wall_time=wall,
+        has_run=has_run,
+        extra=extra,
+    )
     if _STOP_REQUESTED:  # pragma: no cover - finished the point, then honour the SIGTERM
         os._exit(143)
     return {"outcome": "computed", "row": row}
@@ -789,7 +837,9 @@ class SweepRunner:
     context manager or call :meth:`close`.
     """
 
-    def __init__(self, workers: int | None = None, *, scheduler: Any = None, scheduler_file: str | None = None):
+    def __init__(
+        self, workers: int | None = None, *, scheduler: Any = None, scheduler_file: str | None = None
+    ):
         if workers is not None and (isinstance(workers, bool) or int(workers) < 1):
             raise ParameterError(f"workers must be a whole number >= 1, got {workers!r}")
         self.workers = int(workers) if workers is not None else _local_cores()
@@ -808,7 +858,9 @@ class SweepRunner:
 
     def describe(self) -> str:
         if self.kind == "dask":
-            where = self.scheduler_file or getattr(self.scheduler, "scheduler_address", None) or self.scheduler
+            where = (
+                self.scheduler_file or getattr(self.scheduler, "scheduler_address", None) or self.scheduler
+            )
             if hasattr(self.scheduler, "scheduler") and hasattr(self.scheduler.scheduler, "address"):
                 where = self.scheduler.scheduler.address
             return f"dask cluster at {where}"
@@ -848,7 +900,8 @@ class SweepRunner:
 
             # spawn: a fresh interpreter per worker (no fork of a process with threads)
             self._pool = ProcessPoolExecutor(
-                max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"),
+                max_workers=self.workers,
+                mp_context=multiprocessing.get_context("spawn"),
                 initializer=_worker_init,
             )
         return self._pool
@@ -904,9 +957,13 @@ class SweepRunner:
                                 broken = True
                                 crashes[t["key"]] = crashes.get(t["key"], 0) + 1
                                 if crashes[t["key"]] >= 2:
-                                    yield t, WorkerCrash(
-                                        "a worker process died twice while computing this point (killed, out "
-                                        "of memory or a crash in compiled code)")
+                                    yield (
+                                        t,
+                                        WorkerCrash(
+                                            "a worker process died twice while computing this point "
+                                            "(killed, out of memory or a crash in compiled code)"
+                                        ),
+                                    )
                                 else:
                                     queue.append(t)
                             except Exception as exc:
@@ -924,8 +981,12 @@ class SweepRunner:
         client = self._get_client()
         futures = {}
         for t in tasks:
-            fut = client.submit(compute_point, dict(t), key=f"elastoquincke-point-{t['key']}-{uuid.uuid4().hex[:6]}",
-                                pure=False)
+            fut = client.submit(
+                compute_point,
+                dict(t),
+                key=f"elastoquincke-point-{t['key']}-{uuid.uuid4().hex[:6]}",
+                pure=False,
+            )
             futures[fut] = t
         try:
             for fut in as_completed(list(futures)):
@@ -1018,14 +1079,16 @@ def run_points(
         row = store.read_row(key)
         if row is not None:
             redo = (retry_failed and row["status"] == "failed") or (
-                keep_runs and row["status"] == "completed" and not store.run_path(key).exists())
+                keep_runs and row["status"] == "completed" and not store.run_path(key).exists()
+            )
             if not redo:
                 rows[key] = row
                 stats.cached += 1
                 stats.failed += row["status"] == "failed"
                 continue
-        todo.append(_task(p, store, keep_runs=keep_runs, series_samples=series_samples,
-                          recompute=row is not None))
+        todo.append(
+            _task(p, store, keep_runs=keep_runs, series_samples=series_samples, recompute=row is not None)
+        )
     if not todo:
         stats.wall_time_s += time.perf_counter() - t0
         return rows
@@ -1035,8 +1098,15 @@ def run_points(
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=len(todo), desc=desc, unit="point", file=sys.stderr, dynamic_ncols=True,
-                   mininterval=0.5, smoothing=0.1)
+        bar = tqdm(
+            total=len(todo),
+            desc=desc,
+            unit="point",
+            file=sys.stderr,
+            dynamic_ncols=True,
+            mininterval=0.5,
+            smoothing=0.1,
+        )
         if stats.cached:
             bar.set_postfix_str(f"{stats.cached} already done")
     n_failed_now = 0
@@ -1044,8 +1114,14 @@ def run_points(
         for task, res in runner.map(todo):
             key = task["key"]
             if isinstance(res, BaseException):
-                row = record_point(store, task, status="failed", run_status="crashed",
-                                   message=f"{type(res).__name__}: {res}", log_event="crashed")
+                row = record_point(
+                    store,
+                    task,
+                    status="failed",
+                    run_status="crashed",
+                    message=f"{type(res).__name__}: {res}",
+                    log_event="crashed",
+                )
                 outcome = "computed"
             elif res.get("outcome") == "interrupted":
                 raise KeyboardInterrupt(res.get("message", "interrupted"))
@@ -1082,8 +1158,14 @@ def _pending_row(point: Point) -> dict[str, Any]:
     row: dict[str, Any] = {**point.values(), "model": point.model}
     for k in SUMMARY_COLUMNS:
         row[k] = "" if k in ("regime", "reason") else math.nan
-    row.update(status="pending", run_status="", message="not computed yet", wall_time_s=math.nan,
-               t_reached=math.nan, key=point.key)
+    row.update(
+        status="pending",
+        run_status="",
+        message="not computed yet",
+        wall_time_s=math.nan,
+        t_reached=math.nan,
+        key=point.key,
+    )
     return row
 
 
@@ -1110,14 +1192,19 @@ def _atomic_write_text(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def write_table(out_dir: str | os.PathLike, table, *, attrs: Mapping[str, Any] | None = None) -> tuple[Path, Path]:
+def write_table(
+    out_dir: str | os.PathLike, table, *, attrs: Mapping[str, Any] | None = None
+) -> tuple[Path, Path]:
     """Write ``summary.csv`` and ``summary.nc`` (dimension ``point``) atomically; return their paths."""
     import xarray as xr
 
     out_dir = Path(out_dir)
     csv = out_dir / "summary.csv"
-    _atomic_write_text(csv, table.to_csv(index=False, float_format="%.10g"))
     nc = out_dir / "summary.nc"
+    text = table.to_csv(index=False, float_format="%.10g")
+    if nc.exists() and csv.exists() and csv.read_text() == text:
+        return csv, nc  # nothing changed since the last write (a sweep that found every point done)
+    _atomic_write_text(csv, text)
     df = table.copy()
     for c in ("regime", "reason", "status", "run_status", "message", "key", "model", "scheme"):
         if c in df:
@@ -1127,8 +1214,12 @@ def write_table(out_dir: str | os.PathLike, table, *, attrs: Mapping[str, Any] |
     for name in ds.data_vars:
         ds[name].attrs["units"] = "1" if ds[name].dtype.kind in "fiu" and name != "wall_time_s" else ""
     ds["wall_time_s"].attrs["units"] = "s"
-    ds.attrs.update({k: (json.dumps(_json_safe(v)) if isinstance(v, (dict, list)) else v)
-                     for k, v in (attrs or {}).items()})
+    ds.attrs.update(
+        {
+            k: (json.dumps(_json_safe(v)) if isinstance(v, (dict, list)) else v)
+            for k, v in (attrs or {}).items()
+        }
+    )
     ds.attrs["elastoquincke_version"] = __version__
     tmp = out_dir / f".summary.nc.{uuid.uuid4().hex[:8]}.tmp"
     try:
@@ -1151,6 +1242,15 @@ def load_table(out_dir: str | os.PathLike):
     for c in ("regime", "reason", "status", "run_status", "message", "key", "model", "scheme"):
         if c in df:
             df[c] = df[c].fillna("").astype(str)
+    for c in AXIS_NAMES:  # the CSV writes 600.0 as 600: give every parameter its own type back
+        if c not in df:
+            continue
+        if c == "n":
+            df[c] = df[c].astype(int)
+        elif c == "filament":
+            df[c] = df[c].astype(str).str.lower().isin(["true", "1"])
+        elif c != "scheme":
+            df[c] = df[c].astype(float)
     return df
 
 
@@ -1164,8 +1264,16 @@ def gridded(table, axes: Sequence[str] | None = None):
     return xr.Dataset.from_dataframe(df)
 
 
-def _manifest(points: Sequence[Point], axes: Mapping[str, Any], base: Mapping[str, Any], model: str,
-              store: Store, out_dir: Path, keep_runs: bool, series_samples: int) -> dict[str, Any]:
+def _manifest(
+    points: Sequence[Point],
+    axes: Mapping[str, Any],
+    base: Mapping[str, Any],
+    model: str,
+    store: Store,
+    out_dir: Path,
+    keep_runs: bool,
+    series_samples: int,
+) -> dict[str, Any]:
     try:
         store_rel = os.path.relpath(store.root.resolve(), out_dir.resolve())
     except ValueError:  # pragma: no cover - another drive (Windows)
@@ -1182,7 +1290,7 @@ def _manifest(points: Sequence[Point], axes: Mapping[str, Any], base: Mapping[st
         "series_samples": int(series_samples),
         "n_points": len(points),
         "points": [{"key": p.key, **{k: v for k, v in p.values().items()}} for p in points],
-        "updated": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "updated": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
 
 
@@ -1190,7 +1298,9 @@ def load_manifest(out_dir: str | os.PathLike) -> dict[str, Any]:
     """The manifest of a sweep directory (``ParameterError`` if there is none)."""
     path = Path(out_dir) / "manifest.json"
     if not path.exists():
-        raise ParameterError(f"{out_dir} holds no sweep (no manifest.json): give the grid (--E, --mu, --alpha …)")
+        raise ParameterError(
+            f"{out_dir} holds no sweep (no manifest.json): give the grid (--E, --mu, --alpha …)"
+        )
     data = json.loads(path.read_text())
     if data.get("format") != MANIFEST_FORMAT:
         raise ParameterError(f"{path} is not an elastoquincke sweep manifest")
@@ -1211,7 +1321,8 @@ def _sweep_lock(out_dir: Path):
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise ParameterError(
-                f"another sweep is running in {out_dir}; wait for it or use another --out") from None
+                f"another sweep is running in {out_dir}; wait for it or use another --out"
+            ) from None
         except OSError:  # pragma: no cover - no locks on this file system
             pass
         yield
@@ -1244,13 +1355,22 @@ class SweepResult:
         return gridded(self.table)
 
     def summary_line(self) -> str:
-        return (f"{self.n_points} point(s): {self.computed} computed, {self.cached} already done, "
-                f"{self.failed} failed, in {self.wall_time_s:.1f} s on {self.runner}")
+        return (
+            f"{self.n_points} point(s): {self.computed} computed, {self.cached} already done, "
+            f"{self.failed} failed, in {self.wall_time_s:.1f} s on {self.runner}"
+        )
 
     def to_dict(self) -> dict[str, Any]:
-        return {"out": str(self.out_dir), "n_points": self.n_points, "computed": self.computed,
-                "cached": self.cached, "failed": self.failed, "wall_time_s": self.wall_time_s,
-                "table": str(self.out_dir / "summary.csv"), "runner": self.runner}
+        return {
+            "out": str(self.out_dir),
+            "n_points": self.n_points,
+            "computed": self.computed,
+            "cached": self.cached,
+            "failed": self.failed,
+            "wall_time_s": self.wall_time_s,
+            "table": str(self.out_dir / "summary.csv"),
+            "runner": self.runner,
+        }
 
 
 def run_sweep(
@@ -1277,7 +1397,8 @@ def run_sweep(
     :data:`TABLE_INTERVAL_S` seconds meanwhile). Calling it again with the same grid (or
     :func:`resume_sweep`) computes only what is missing. Examples::
 
-        run_sweep({"E": [1.2, 1.5], "mu": range(500, 3001, 25)}, "sweep-E", base={"alpha": 0.3, "t_end": 2000})
+        run_sweep({"E": [1.2, 1.5], "mu": range(500, 3001, 25)}, "sweep-E",
+                  base={"alpha": 0.3, "t_end": 2000})
         run_sweep(axes, "sweep-E", scheduler="tcp://login1:8786")      # on a Dask cluster
     """
     out_dir = Path(out)
@@ -1307,29 +1428,56 @@ def run_sweep(
         with _sweep_lock(out_dir):
             _atomic_write_text(out_dir / "manifest.json", json.dumps(_json_safe(manifest), indent=1))
             try:
-                rows.update(run_points(points, st, runner=runner, keep_runs=keep_runs,
-                                       series_samples=series_samples, retry_failed=retry_failed,
-                                       progress=progress, desc=desc or f"sweep {out_dir.name}",
-                                       on_row=on_row, stats=stats))
+                rows.update(
+                    run_points(
+                        points,
+                        st,
+                        runner=runner,
+                        keep_runs=keep_runs,
+                        series_samples=series_samples,
+                        retry_failed=retry_failed,
+                        progress=progress,
+                        desc=desc or f"sweep {out_dir.name}",
+                        on_row=on_row,
+                        stats=stats,
+                    )
+                )
             finally:  # also when interrupted: the table shows what is done and what is pending
                 table = build_table(points, rows)
                 write_table(out_dir, table, attrs=table_attrs)
     finally:
         if own:
             runner.close()
-    return SweepResult(out_dir, table, points, stats.computed, stats.cached, stats.failed,
-                       stats.wall_time_s, runner.describe())
+    return SweepResult(
+        out_dir,
+        table,
+        points,
+        stats.computed,
+        stats.cached,
+        stats.failed,
+        stats.wall_time_s,
+        runner.describe(),
+    )
 
 
 def resume_sweep(out: str | os.PathLike, **kw) -> SweepResult:
     """Run the sweep recorded in ``out/manifest.json`` again (computes only the missing points)."""
     m = load_manifest(out)
-    points = [Point.from_values({k: v for k, v in p.items() if k != "key"}, m.get("model", "full"))
-              for p in m["points"]]
+    points = [
+        Point.from_values({k: v for k, v in p.items() if k != "key"}, m.get("model", "full"))
+        for p in m["points"]
+    ]
     store = kw.pop("store", None)
     if store is None:
         store = (Path(out) / m.get("store", ".")).resolve()
     kw.setdefault("keep_runs", m.get("keep_runs", False))
     kw.setdefault("series_samples", m.get("series_samples", DEFAULT_SERIES_SAMPLES))
-    return run_sweep(m.get("axes", {}), out, base=m.get("base", {}), points=points, model=m.get("model", "full"),
-                     store=store, **kw)
+    return run_sweep(
+        m.get("axes", {}),
+        out,
+        base=m.get("base", {}),
+        points=points,
+        model=m.get("model", "full"),
+        store=store,
+        **kw,
+    )

@@ -128,7 +128,7 @@ def find_bracket(rows: Sequence[Mapping[str, Any]], axis: str, side: Side):
     placed = [(x, r, s) for x, r, s in placed if s is not None and math.isfinite(x)]
     if not placed:
         return None, None, "no point could be placed (all undecided or failed: run longer)"
-    for (x0, r0, s0), (x1, r1, s1) in zip(placed[:-1], placed[1:]):
+    for (_x0, r0, s0), (_x1, r1, s1) in zip(placed[:-1], placed[1:]):
         if s0 == "below" and s1 == "above":
             return r0, r1, ""
     sides = {s for _x, _r, s in placed}
@@ -191,15 +191,24 @@ class AmplitudeFit:
         }
 
 
-def amplitude_fit(rows: Sequence[Mapping[str, Any]], lo: float, hi: float = math.inf, *,
-                  max_points: int | None = None, axis: str = "mu") -> AmplitudeFit | None:
+def amplitude_fit(
+    rows: Sequence[Mapping[str, Any]],
+    lo: float,
+    hi: float = math.inf,
+    *,
+    max_points: int | None = None,
+    axis: str = "mu",
+) -> AmplitudeFit | None:
     """Least-squares line through (μ̄, (Ω^mag)²) of the oscillating rows with lo < μ̄ <= hi.
 
     Uses the ``max_points`` closest to ``lo`` when given. ``None`` with fewer than two points. The
     standard error of μ̄_c = −b/a follows from the covariance of (a, b) (delta method).
     """
-    pts = sorted((_f(r, axis), _f(r, "omega_amplitude")) for r in rows
-                 if r.get("regime") == "oscillating" and r.get("status") == "completed")
+    pts = sorted(
+        (_f(r, axis), _f(r, "omega_amplitude"))
+        for r in rows
+        if r.get("regime") == "oscillating" and r.get("status") == "completed"
+    )
     pts = [(x, a) for x, a in pts if math.isfinite(x) and math.isfinite(a) and lo < x <= hi]
     if max_points:
         pts = pts[:max_points]
@@ -251,8 +260,11 @@ def refine_brackets(
     to its row and receives the new runs."""
     per_round = max(1, int(per_round))
     for _ in range(max(0, int(rounds))):
-        active = [j for j in jobs if not j.done and j.lo_row is not None
-                  and _ends(j, axis)[1] - _ends(j, axis)[0] > tol]
+        active = [
+            j
+            for j in jobs
+            if not j.done and j.lo_row is not None and _ends(j, axis)[1] - _ends(j, axis)[0] > tol
+        ]
         if not active:
             return
         new: dict[float, Point] = {}
@@ -270,8 +282,10 @@ def refine_brackets(
             lo_row, hi_row, _note = find_bracket(inside, axis, j.side)
             if lo_row is None or (_f(lo_row, axis), _f(hi_row, axis)) == (lo, hi):
                 j.done = True
-                j.th.note = ("refinement stopped: the runs inside the bracket could not be placed "
-                             "(undecided or failed: run longer)")
+                j.th.note = (
+                    "refinement stopped: the runs inside the bracket could not be placed "
+                    "(undecided or failed: run longer)"
+                )
                 continue
             j.lo_row, j.hi_row = lo_row, hi_row
             j.th.rounds += 1
@@ -368,10 +382,18 @@ def locate_thresholds(
         st = Store(store if store is not None else out)
         if per_round is None:
             per_round = runner.workers if runner.kind == "pool" else (4 if runner.kind == "dask" else 1)
-        sw = run_sweep({"mu": list(mus)}, out, base=base, store=st.root, runner=runner, progress=progress,
-                       desc=f"thresholds E={base['E']:g} grid")
+        sw = run_sweep(
+            {"mu": list(mus)},
+            out,
+            base=base,
+            store=st.root,
+            runner=runner,
+            progress=progress,
+            desc=f"thresholds E={base['E']:g} grid",
+        )
         rows: dict[float, Mapping[str, Any]] = {
-            canonical("mu", r["mu"]): r for r in sw.table.to_dict("records") if r["status"] != "pending"}
+            canonical("mu", r["mu"]): r for r in sw.table.to_dict("records") if r["status"] != "pending"
+        }
         make = lambda m: Point.from_values({**base, "mu": m})  # noqa: E731
         run = _run_fn(st, runner, progress, f"thresholds E={base['E']:g} refine")
         jobs = []

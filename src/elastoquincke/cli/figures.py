@@ -16,15 +16,36 @@ _FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16")
 
 def _common(f):
     opts = [
-        click.option("--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"),
-        click.option("--cache", "cache", type=click.Path(file_okay=False), envvar="ELASTOQUINCKE_CACHE",
-                     default=None, help="cache of runs (default $ELASTOQUINCKE_CACHE or ~/.cache/elastoquincke)"),
-        click.option("--workers", type=int, default=None,
-                     help="local worker processes (default: 1 with --fast, else all cores)"),
-        click.option("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"),
-        click.option("--scheduler-file", "scheduler_file", type=click.Path(dir_okay=False), default=None,
-                     help="Dask scheduler file"),
-        click.option("--progress/--no-progress", default=True, show_default=True, help="progress bars (stderr)"),
+        click.option(
+            "--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"
+        ),
+        click.option(
+            "--cache",
+            "cache",
+            type=click.Path(file_okay=False),
+            envvar="ELASTOQUINCKE_CACHE",
+            default=None,
+            help="cache of runs (default $ELASTOQUINCKE_CACHE or ~/.cache/elastoquincke)",
+        ),
+        click.option(
+            "--workers",
+            type=int,
+            default=None,
+            help="local worker processes (default: 1 with --fast, else all cores)",
+        ),
+        click.option(
+            "--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"
+        ),
+        click.option(
+            "--scheduler-file",
+            "scheduler_file",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="Dask scheduler file",
+        ),
+        click.option(
+            "--progress/--no-progress", default=True, show_default=True, help="progress bars (stderr)"
+        ),
     ]
     for o in reversed(opts):
         f = o(f)
@@ -47,8 +68,14 @@ def _sigterm():
 
 @main.command("figure")
 @click.argument("number", type=click.Choice(_FIGURES))
-@click.option("--out", "out", type=click.Path(file_okay=False), default=".", show_default=True,
-              help="directory for figN.png and figN.json")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    default=".",
+    show_default=True,
+    help="directory for figN.png and figN.json",
+)
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
 def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
@@ -62,11 +89,14 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
     runner = _runner(fast, workers, scheduler, scheduler_file)
     try:
         with runner:
-            res = figure_module(int(number)).make(Path(out), fast=fast, cache_dir=cache, runner=runner,
-                                                  progress=progress)
+            res = figure_module(int(number)).make(
+                Path(out), fast=fast, cache_dir=cache, runner=runner, progress=progress
+            )
     except KeyboardInterrupt:
-        click.echo("interrupted: finished runs are kept in the cache; run the same command again to continue",
-                   err=True)
+        click.echo(
+            "interrupted: finished runs are kept in the cache; run the same command again to continue",
+            err=True,
+        )
         sys.exit(130)
     click.echo(f"wrote {res.path} in {res.elapsed_s:.1f} s", err=True)
     for n in res.notes:
@@ -76,8 +106,13 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
 
 
 @main.command()
-@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
-              help="directory for the figures and index.html")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    required=True,
+    help="directory for the figures and index.html",
+)
 @click.option("--only", default=None, metavar="3,6,…", help="only these figures")
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
@@ -100,16 +135,34 @@ def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progre
         if bad:
             raise ParameterError(f"--only: no figure {bad[0]}; choose from {', '.join(_FIGURES)}")
     try:
-        res = run_reproduce(out, fast=fast, cache_dir=cache, figures=figures, workers=workers,
-                            scheduler=scheduler, scheduler_file=scheduler_file, progress=progress,
-                            echo=lambda s: click.echo(s, err=True))
+        res = run_reproduce(
+            out,
+            fast=fast,
+            cache_dir=cache,
+            figures=figures,
+            workers=workers,
+            scheduler=scheduler,
+            scheduler_file=scheduler_file,
+            progress=progress,
+            echo=lambda s: click.echo(s, err=True),
+        )
     except KeyboardInterrupt:
-        click.echo("interrupted: finished runs are kept in the cache; run the same command again to continue",
-                   err=True)
+        click.echo(
+            "interrupted: finished runs are kept in the cache; run the same command again to continue",
+            err=True,
+        )
         sys.exit(130)
     if as_json:
-        echo_json({"index": res["index"], "total_s": res["total_s"], "failed": res["failed"],
-                   "figures": [{"figure": r["figure"], "status": r["status"], "elapsed_s": r["elapsed_s"]}
-                               for r in res["figures"]]})
+        echo_json(
+            {
+                "index": res["index"],
+                "total_s": res["total_s"],
+                "failed": res["failed"],
+                "figures": [
+                    {"figure": r["figure"], "status": r["status"], "elapsed_s": r["elapsed_s"]}
+                    for r in res["figures"]
+                ],
+            }
+        )
     if res["failed"]:
         sys.exit(1)

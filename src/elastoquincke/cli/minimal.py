@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import sys
+import time
 
 import click
 
@@ -258,11 +259,13 @@ def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as
     default=None,
     help="draw the wiggling/spinning boundary here (default: half-way between the points)",
 )
+@click.option("--with-lsa", "with_lsa", is_flag=True,
+              help="whole Fig. 16: add panel (b), σ versus μ̆ with 9 simulation fits")
 @click.option("--progress/--no-progress", default=True, show_default=True, help="progress bar on stderr")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
-def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2, progress, as_json):
-    """Fig. 16a: magnitudes of Ω and Ω₁ versus μ̆, regimes shaded."""
-    from ..minimal import compute_diagram, plot_diagram
+def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2, with_lsa, progress, as_json):
+    """Fig. 16a: magnitudes of Ω and Ω₁ versus μ̆, regimes shaded (--with-lsa: both panels)."""
+    from ..minimal import compute_diagram, plot_diagram, plot_figure16
 
     if workers < 1:
         raise ParameterError(f"--workers must be >= 1, got {workers}")
@@ -271,14 +274,20 @@ def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2,
         raise ParameterError("--mu values must be > 0")
     kw = _extra(eps, R, S)
     Params(E=E, mu=mus[0], alpha=alpha, **kw)
+    t_start = time.perf_counter()
     points, wall = compute_diagram(E, alpha, mus, fast=fast, workers=workers, progress=progress, **kw)
-    plot_diagram(E, alpha, points, out, mu_cri2=mu_cri2, **kw)
+    if with_lsa:
+        plot_figure16(E, alpha, points, out, mu_cri2=mu_cri2, n_sim=5 if fast else 9, **kw)
+    else:
+        plot_diagram(E, alpha, points, out, mu_cri2=mu_cri2, **kw)
+    wall_total = time.perf_counter() - t_start
     if data:
         from ..minimal import diagram_dataset
 
         diagram_dataset(E, alpha, points, **kw).to_netcdf(data, engine="h5netcdf")
     if as_json:
-        echo_json({"E": E, "alpha": alpha, "out": str(out), "wall_time": wall, "points": points})
+        echo_json({"E": E, "alpha": alpha, "out": str(out), "wall_time": wall_total,
+                   "wall_time_simulations": wall, "points": points})
     else:
         echo_table(
             [
@@ -286,5 +295,5 @@ def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2,
                 for p in points
             ]
         )
-        click.echo(f"wrote {out} ({wall:.1f} s)", err=True)
+        click.echo(f"wrote {out} ({wall_total:.1f} s)", err=True)
     sys.stdout.flush()

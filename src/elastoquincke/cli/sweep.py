@@ -43,14 +43,31 @@ def _axis_options(f):
 
 def _runner_options(f):
     opts = [
-        click.option("--workers", type=int, default=None,
-                     help="local worker processes (default: all cores; 1 = in this process)"),
-        click.option("--scheduler", default=None, metavar="ADDRESS",
-                     help="run on a Dask distributed cluster, e.g. tcp://HOST:8786"),
-        click.option("--scheduler-file", "scheduler_file", type=click.Path(dir_okay=False), default=None,
-                     help="Dask scheduler file (dask scheduler --scheduler-file, dask-mpi)"),
-        click.option("--progress/--no-progress", default=True, show_default=True,
-                     help="progress bar over points (stderr)"),
+        click.option(
+            "--workers",
+            type=int,
+            default=None,
+            help="local worker processes (default: all cores; 1 = in this process)",
+        ),
+        click.option(
+            "--scheduler",
+            default=None,
+            metavar="ADDRESS",
+            help="run on a Dask distributed cluster, e.g. tcp://HOST:8786",
+        ),
+        click.option(
+            "--scheduler-file",
+            "scheduler_file",
+            type=click.Path(dir_okay=False),
+            default=None,
+            help="Dask scheduler file (dask scheduler --scheduler-file, dask-mpi)",
+        ),
+        click.option(
+            "--progress/--no-progress",
+            default=True,
+            show_default=True,
+            help="progress bar over points (stderr)",
+        ),
     ]
     for o in reversed(opts):
         f = o(f)
@@ -91,7 +108,9 @@ def _config_base(config: str | None) -> dict:
         raise ParameterError(f"config file {path} is not valid TOML: {exc}") from None
     unknown = sorted(set(data) - {"params", "numerics"})
     if unknown:
-        raise ParameterError(f"unknown section(s) {', '.join(unknown)} in {path}; allowed: [params], [numerics]")
+        raise ParameterError(
+            f"unknown section(s) {', '.join(unknown)} in {path}; allowed: [params], [numerics]"
+        )
     return {**data.get("params", {}), **data.get("numerics", {})}
 
 
@@ -114,20 +133,51 @@ def _runner(workers, scheduler, scheduler_file):
 @main.command()
 @_axis_options
 @click.option("--no-filament", "no_filament", is_flag=True, help="a lone Quincke sphere")
-@click.option("--model", type=click.Choice(["full", "minimal"]), default="full", show_default=True,
-              help="sphere + filament (full) or the two-rod minimal model of §5")
+@click.option(
+    "--model",
+    type=click.Choice(["full", "minimal"]),
+    default="full",
+    show_default=True,
+    help="sphere + filament (full) or the two-rod minimal model of §5",
+)
 @click.option("--config", type=click.Path(dir_okay=False), help="TOML with [params]/[numerics] base values")
-@click.option("--out", "out", type=click.Path(file_okay=False), required=True,
-              help="sweep directory (manifest, point files, summary.csv/.nc)")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    required=True,
+    help="sweep directory (manifest, point files, summary.csv/.nc)",
+)
 @_runner_options
-@click.option("--keep-runs/--no-keep-runs", "keep_runs", default=None,
-              help="keep the full run file of every point (default: no — summary + decimated Ω(t))")
-@click.option("--series-samples", type=int, default=None,
-              help="samples of the decimated Ω(t) kept per point (default 4000)")
+@click.option(
+    "--keep-runs/--no-keep-runs",
+    "keep_runs",
+    default=None,
+    help="keep the full run file of every point (default: no — summary + decimated Ω(t))",
+)
+@click.option(
+    "--series-samples",
+    type=int,
+    default=None,
+    help="samples of the decimated Ω(t) kept per point (default 4000)",
+)
 @click.option("--retry-failed", is_flag=True, help="compute failed points again")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
-def sweep(no_filament, model, config, out, workers, scheduler, scheduler_file, progress, keep_runs,
-          series_samples, retry_failed, as_json, **flags):
+def sweep(
+    no_filament,
+    model,
+    config,
+    out,
+    workers,
+    scheduler,
+    scheduler_file,
+    progress,
+    keep_runs,
+    series_samples,
+    retry_failed,
+    as_json,
+    **flags,
+):
     """Run a grid of simulations; each parameter takes a value, a list or a range.
 
     The grid is the product of the values. Finished points are kept in OUT and never recomputed:
@@ -158,8 +208,11 @@ def sweep(no_filament, model, config, out, workers, scheduler, scheduler_file, p
                 kw.setdefault("series_samples", DEFAULT_SERIES_SAMPLES)
                 res = run_sweep(axes, out, base=base, model=model, runner=runner, **kw)
     except KeyboardInterrupt as exc:
-        click.echo(f"interrupted ({exc or 'Ctrl-C'}): finished points are kept in {out}; run the same "
-                   "command again to continue", err=True)
+        click.echo(
+            f"interrupted ({exc or 'Ctrl-C'}): finished points are kept in {out}; run the same "
+            "command again to continue",
+            err=True,
+        )
         sys.exit(130)
     click.echo(res.summary_line(), err=True)
     click.echo(f"wrote {res.out_dir / 'summary.csv'} and summary.nc", err=True)
@@ -167,7 +220,8 @@ def sweep(no_filament, model, config, out, workers, scheduler, scheduler_file, p
         echo_json(res.to_dict())
     elif res.n_points <= 60:
         cols = [c for c in ("E", "mu", "alpha") if c in res.table] + [
-            c for c in res.table.columns if c in axes and c not in ("E", "mu", "alpha")]
+            c for c in res.table.columns if c in axes and c not in ("E", "mu", "alpha")
+        ]
         cols += ["regime", "omega_amplitude", "period", "growth_rate", "swim_speed", "status"]
         echo_table(res.table[cols].to_dict("records"), file=sys.stderr)
     if res.failed:
@@ -177,20 +231,59 @@ def sweep(no_filament, model, config, out, workers, scheduler, scheduler_file, p
 @main.command()
 @_axis_options
 @click.option("--no-filament", "no_filament", is_flag=True, hidden=True)
-@click.option("--out", "out", type=click.Path(file_okay=False), default=None,
-              help="directory of the runs (default: under the cache, $ELASTOQUINCKE_CACHE)")
-@click.option("--rounds", type=int, default=4, show_default=True,
-              help="refinement rounds of each bracket (0: the grid only)")
-@click.option("--per-round", "per_round", type=int, default=None,
-              help="runs per bracket and round (default: the number of workers, at least 1)")
-@click.option("--mu-tol", "mu_tol", type=float, default=1.0, show_default=True,
-              help="stop refining a bracket narrower than this")
-@click.option("--fit-points", "fit_points", type=int, default=4, show_default=True,
-              help="extra runs just above mu_cri1 for the (Ω^mag)² fit (0: use what exists)")
+@click.option(
+    "--out",
+    "out",
+    type=click.Path(file_okay=False),
+    default=None,
+    help="directory of the runs (default: under the cache, $ELASTOQUINCKE_CACHE)",
+)
+@click.option(
+    "--rounds",
+    type=int,
+    default=4,
+    show_default=True,
+    help="refinement rounds of each bracket (0: the grid only)",
+)
+@click.option(
+    "--per-round",
+    "per_round",
+    type=int,
+    default=None,
+    help="runs per bracket and round (default: the number of workers, at least 1)",
+)
+@click.option(
+    "--mu-tol",
+    "mu_tol",
+    type=float,
+    default=1.0,
+    show_default=True,
+    help="stop refining a bracket narrower than this",
+)
+@click.option(
+    "--fit-points",
+    "fit_points",
+    type=int,
+    default=4,
+    show_default=True,
+    help="extra runs just above mu_cri1 for the (Ω^mag)² fit (0: use what exists)",
+)
 @_runner_options
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
-def thresholds(no_filament, out, rounds, per_round, mu_tol, fit_points, workers, scheduler, scheduler_file,
-               progress, as_json, **flags):
+def thresholds(
+    no_filament,
+    out,
+    rounds,
+    per_round,
+    mu_tol,
+    fit_points,
+    workers,
+    scheduler,
+    scheduler_file,
+    progress,
+    as_json,
+    **flags,
+):
     """μ̄_cri1 and μ̄_cri2 at one (Ē, α): a μ̄ sweep, then refinement between regimes.
 
     Neighbouring points of different regime bracket a threshold; each bracket is refined with runs
@@ -213,17 +306,38 @@ def thresholds(no_filament, out, rounds, per_round, mu_tol, fit_points, workers,
     try:
         with runner:
             res = locate_thresholds(
-                axes["mu"], base=base, out=out, runner=runner, rounds=rounds, per_round=per_round,
-                mu_tol=mu_tol, fit_points=fit_points, progress=progress,
+                axes["mu"],
+                base=base,
+                out=out,
+                runner=runner,
+                rounds=rounds,
+                per_round=per_round,
+                mu_tol=mu_tol,
+                fit_points=fit_points,
+                progress=progress,
             )
     except KeyboardInterrupt as exc:
-        click.echo(f"interrupted ({exc or 'Ctrl-C'}): finished runs are kept; run the same command again "
-                   "to continue", err=True)
+        click.echo(
+            f"interrupted ({exc or 'Ctrl-C'}): finished runs are kept; run the same command again "
+            "to continue",
+            err=True,
+        )
         sys.exit(130)
     d = res.to_dict()
     if as_json:
         echo_json(d)
     else:
-        for k in ("mu_cri1", "mu_cri1_bracket", "mu_cri1_note", "mu_cri2", "mu_cri2_bracket", "mu_cri2_note",
-                  "mu_cri1_extrapolated", "mu_cri1_fit_r2", "mu_cri1_fit_points", "runs", "out"):
+        for k in (
+            "mu_cri1",
+            "mu_cri1_bracket",
+            "mu_cri1_note",
+            "mu_cri2",
+            "mu_cri2_bracket",
+            "mu_cri2_note",
+            "mu_cri1_extrapolated",
+            "mu_cri1_fit_r2",
+            "mu_cri1_fit_points",
+            "runs",
+            "out",
+        ):
             click.echo(f"{k:>22}: {d.get(k)}")

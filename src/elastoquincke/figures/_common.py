@@ -101,8 +101,29 @@ class FigureOutput:
     fast: bool = False
 
     def to_dict(self) -> dict[str, Any]:
-        return {"figure": self.figure, "path": str(self.path), "numbers": [n.to_dict() for n in self.numbers],
-                "notes": list(self.notes), "elapsed_s": self.elapsed_s, "fast": self.fast}
+        return {
+            "figure": self.figure,
+            "path": str(self.path),
+            "numbers": [n.to_dict() for n in self.numbers],
+            "notes": list(self.notes),
+            "elapsed_s": self.elapsed_s,
+            "fast": self.fast,
+        }
+
+
+_RUN_CACHE: dict[tuple[str, float], Any] = {}
+
+
+def _open_run_cached(store: Store, key: str):
+    """Full runs are opened once per process (figures 3, 4, 7, 9 share the μ̄ = 635 run)."""
+    path = store.run_path(key)
+    stamp = (str(path.resolve()), path.stat().st_mtime)
+    ds = _RUN_CACHE.get(stamp)
+    if ds is None:
+        if len(_RUN_CACHE) >= 8:
+            _RUN_CACHE.pop(next(iter(_RUN_CACHE)))
+        ds = _RUN_CACHE[stamp] = store.open_run(key)
+    return ds
 
 
 class Context:
@@ -119,17 +140,37 @@ class Context:
     def numerics(self, kind: str) -> dict[str, Any]:
         return numerics(kind, self.fast)
 
-    def sweep(self, name: str, axes: Mapping[str, Any] | None = None, base: Mapping[str, Any] | None = None, *,
-              points: Sequence[Point] | None = None, model: str = "full", keep_runs: bool = False):
+    def sweep(
+        self,
+        name: str,
+        axes: Mapping[str, Any] | None = None,
+        base: Mapping[str, Any] | None = None,
+        *,
+        points: Sequence[Point] | None = None,
+        model: str = "full",
+        keep_runs: bool = False,
+    ):
         """Run (or read) a sweep; its manifest and table go to ``<cache>/sweeps/<mode>/<name>``."""
-        res = run_sweep(axes, self.cache / "sweeps" / self.mode / name, base=base, points=points, model=model,
-                        store=self.store.root, runner=self.runner, keep_runs=keep_runs, progress=self.progress,
-                        desc=name)
+        res = run_sweep(
+            axes,
+            self.cache / "sweeps" / self.mode / name,
+            base=base,
+            points=points,
+            model=model,
+            store=self.store.root,
+            runner=self.runner,
+            keep_runs=keep_runs,
+            progress=self.progress,
+            desc=name,
+        )
         return res.table
 
-    def rows(self, points: Sequence[Point], *, keep_runs: bool = False, desc: str = "runs") -> dict[str, dict]:
-        return run_points(points, self.store, runner=self.runner, keep_runs=keep_runs, progress=self.progress,
-                          desc=desc)
+    def rows(
+        self, points: Sequence[Point], *, keep_runs: bool = False, desc: str = "runs"
+    ) -> dict[str, dict]:
+        return run_points(
+            points, self.store, runner=self.runner, keep_runs=keep_runs, progress=self.progress, desc=desc
+        )
 
     def single(self, mu: float, E: float = 1.5, alpha: float = ALPHA, **extra):  # noqa: N803
         """The full run (dataset with shapes) of one point with the ``single`` numerics, and its row."""
@@ -137,22 +178,30 @@ class Context:
         row = self.rows([p], keep_runs=True, desc=f"run mu={mu:g}")[p.key]
         if row["status"] != "completed" and not self.store.run_path(p.key).exists():
             return None, row
-        return self.store.open_run(p.key), row
+        return _open_run_cached(self.store, p.key), row
 
     def singles(self, mus: Sequence[float], E: float = 1.5, alpha: float = ALPHA):
         """Several single runs at once (in parallel); returns ``{mu: (dataset or None, row)}``."""
-        pts = {m: Point.from_values({"E": E, "mu": m, "alpha": alpha, **self.numerics("single")}) for m in mus}
+        pts = {
+            m: Point.from_values({"E": E, "mu": m, "alpha": alpha, **self.numerics("single")}) for m in mus
+        }
         rows = self.rows(list(pts.values()), keep_runs=True, desc="single runs")
         out = {}
         for m, p in pts.items():
             path = self.store.run_path(p.key)
-            out[m] = (self.store.open_run(p.key) if path.exists() else None, rows[p.key])
+            out[m] = (_open_run_cached(self.store, p.key) if path.exists() else None, rows[p.key])
         return out
 
 
 @contextlib.contextmanager
-def context(*, fast: bool, cache_dir=None, runner: SweepRunner | None = None, progress: bool = False,
-            workers: int | None = None):
+def context(
+    *,
+    fast: bool,
+    cache_dir=None,
+    runner: SweepRunner | None = None,
+    progress: bool = False,
+    workers: int | None = None,
+):
     """A :class:`Context`; a runner made here (serial in fast mode, all cores otherwise) is closed after."""
     own = runner is None
     if own:
@@ -173,13 +222,25 @@ def new_figure(nrows: int, ncols: int, *, size=(10.0, 6.0), **kw):
 
 
 def panel_label(ax, text: str) -> None:
-    ax.text(0.01, 0.98, f"({text})", transform=ax.transAxes, va="top", ha="left", fontsize=10, fontweight="bold")
+    ax.text(
+        0.01, 0.98, f"({text})", transform=ax.transAxes, va="top", ha="left", fontsize=10, fontweight="bold"
+    )
 
 
 def note_on(ax, text: str) -> None:
     """Write a note (e.g. a missing piece) in the middle of an axes."""
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", fontsize=8, color="0.3",
-            wrap=True, bbox=dict(boxstyle="round", fc="0.95", ec="0.7"))
+    ax.text(
+        0.5,
+        0.5,
+        text,
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=8,
+        color="0.3",
+        wrap=True,
+        bbox=dict(boxstyle="round", fc="0.95", ec="0.7"),
+    )
 
 
 def finish(fig, out_dir: str | Path, number: int, *, fast: bool, notes: Sequence[str] = ()) -> Path:
@@ -187,8 +248,11 @@ def finish(fig, out_dir: str | Path, number: int, *, fast: bool, notes: Sequence
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     if fast:
-        fig.suptitle(f"Fig. {number} — fast version (coarse grid, short runs: not the paper's numbers)",
-                     fontsize=9, color="tab:red")
+        fig.suptitle(
+            f"Fig. {number} — fast version (coarse grid, short runs: not the paper's numbers)",
+            fontsize=9,
+            color="tab:red",
+        )
     if notes:
         lines = [ln for n in notes for ln in textwrap.wrap(str(n), 160)][:12]
         h = min(0.3, (0.02 + 0.017 * len(lines)) * 7.0 / fig.get_figheight())
@@ -243,8 +307,16 @@ def plot_regimes(ax, x, y, regimes, *, ms=5) -> None:
             order = np.argsort(x[m])
             ax.plot(x[m][order], np.zeros(m.sum()), ls="--", color="0.45", lw=1.2, label=st["label"])
             continue
-        ax.plot(x[m], yy, ls="none", marker=st["marker"], color=st["color"], mfc=st.get("mfc", st["color"]),
-                ms=ms, label=st["label"])
+        ax.plot(
+            x[m],
+            yy,
+            ls="none",
+            marker=st["marker"],
+            color=st["color"],
+            mfc=st.get("mfc", st["color"]),
+            ms=ms,
+            label=st["label"],
+        )
 
 
 def table_rows(table) -> list[dict[str, Any]]:
@@ -266,7 +338,9 @@ def timed(fn):
     @functools.wraps(fn)
     def wrapper(out_dir, *, fast=False, cache_dir=None, runner=None, progress=False, workers=None):
         t0 = time.perf_counter()
-        with context(fast=fast, cache_dir=cache_dir, runner=runner, progress=progress, workers=workers) as ctx:
+        with context(
+            fast=fast, cache_dir=cache_dir, runner=runner, progress=progress, workers=workers
+        ) as ctx:
             out = fn(Path(out_dir), ctx)
         out.elapsed_s = time.perf_counter() - t0
         out.fast = fast
@@ -281,51 +355,55 @@ def timed(fn):
 # --------------------------------------------------------------------------------------------------
 CAPTIONS: dict[int, str] = {
     3: "μ̄-dependent time evolution of the rotational velocity Ω̄(t̄) for (a) μ̄=600, (b) μ̄=635 and (c) "
-       "μ̄=2000 when Ē = 1.5. Their corresponding equilibrium configurations are stationary, undulating and "
-       "steady spinning, respectively. Note that Ω̄ at t̄=0 is not necessarily zero because the induced dipole "
-       "P̄ is slightly perturbed at t̄=0, see equation (2.23); moreover, (a) and (b) have strikingly different "
-       "scales for Ω̄.",
+    "μ̄=2000 when Ē = 1.5. Their corresponding equilibrium configurations are stationary, undulating and "
+    "steady spinning, respectively. Note that Ω̄ at t̄=0 is not necessarily zero because the induced dipole "
+    "P̄ is slightly perturbed at t̄=0, see equation (eq. bp_perturb); moreover, (a) and (b) have "
+    "strikingly different "
+    "scales for Ω̄.",
     4: "(a) Highlighted cyan domain of figure 3b indicating the initial rapidly growing period of Ω̄(t̄), for "
-       "μ̄=635 and Ē = 1.5. The red curve denotes the local peak Ω̄^lpk, and the inset of (a) shows the linear "
-       "dependence of log Ω̄^lpk on t̄. (b) Highlighted green domain of figure 3b corresponding to the "
-       "time-periodic response of Ω̄(t̄), where consecutive time instants t̄_i (i=1,...,6) within a period are "
-       "marked. (c) Particle-filament configurations at t̄_i. (d) Trajectory of the particle centre within "
-       "t̄ ∈ [0, 1940].",
+    "μ̄=635 and Ē = 1.5. The red curve denotes the local peak Ω̄^lpk, and the inset of (a) shows the linear "
+    "dependence of log Ω̄^lpk on t̄. (b) Highlighted green domain of figure 3b corresponding to the "
+    "time-periodic response of Ω̄(t̄), where consecutive time instants t̄_i (i=1,...,6) within a period are "
+    "marked. (c) Particle-filament configurations at t̄_i. (d) Trajectory of the particle centre within "
+    "t̄ ∈ [0, 1940].",
     5: "Time evolution of the rotational velocity Ω̄(t̄) when Ē = 1.5 for (a) μ̄=825 and (b) μ̄=1000.",
     6: "Amplitude Ω̄^mag of the rotational velocity as a function μ̄ for (a) Ē=1.2, (b) 1.5 and (c) 1.7. The "
-       "three μ̄-dependent regimes, stationary (dashed lines), undulating (triangles) and steady spinning "
-       "(diamonds) of the composite object are separated by two thresholds μ̄_cri1 and μ̄_cri2. (d), (e) and "
-       "(f) show the linear variation of (Ω̄^mag)² in μ̄ in close proximity to μ̄_cri1 for Ē=1.2, 1.5 and 1.7, "
-       "respectively.",
+    "three μ̄-dependent regimes, stationary (dashed lines), undulating (triangles) and steady spinning "
+    "(diamonds) of the composite object are separated by two thresholds μ̄_cri1 and μ̄_cri2. (d), (e) and "
+    "(f) show the linear variation of (Ω̄^mag)² in μ̄ in close proximity to μ̄_cri1 for Ē=1.2, 1.5 and 1.7, "
+    "respectively.",
     7: "(a) Trajectory of the particle centre for μ̄=635, when Ē=1.5. The dashed arrow indicates how the "
-       "effective translational velocity 𝒰 is quantified. (b) 𝒰 versus μ̄ ∈ (μ̄_cri1, μ̄_cri2) when Ē=1.5, 𝒰 "
-       "reaches an optimal value 𝒰_opt ≈ 6×10⁻³ at μ̄ = μ̄_opt ≈ 825. (c) The optimal EEV number μ̄_opt when "
-       "the composite object attains the maximum effective translational velocity 𝒰_opt; μ̄_opt and 𝒰_opt are "
-       "plotted versus the field strength Ē.",
+    "effective translational velocity 𝒰 is quantified. (b) 𝒰 versus μ̄ ∈ (μ̄_cri1, μ̄_cri2) when Ē=1.5, 𝒰 "
+    "reaches an optimal value 𝒰_opt ≈ 6×10⁻³ at μ̄ = μ̄_opt ≈ 825. (c) The optimal EEV number μ̄_opt when "
+    "the composite object attains the maximum effective translational velocity 𝒰_opt; μ̄_opt and 𝒰_opt are "
+    "plotted versus the field strength Ē.",
     8: "Amplitude Ω̄^mag of the rotational velocity versus Ē for three EEV numbers μ̄=500, 2000 and 8000. "
-       "Ē_cri1 (green star) and Ē_cri2 (magenta star) indicate where the Hopf and secondary bifurcations "
-       "occur, respectively. The solid curve corresponds to the original QR rotational velocity, Ω̄_QR (see "
-       "equation (2.27)) and the hollow square denotes Ē=1, the occurrence of the pitchfork bifurcation.",
+    "Ē_cri1 (green star) and Ē_cri2 (magenta star) indicate where the Hopf and secondary bifurcations "
+    "occur, respectively. The solid curve corresponds to the original QR rotational velocity, Ω̄_QR (see "
+    "equation (eq. non_omega_QR)) and the hollow square denotes Ē=1, the occurrence of the pitchfork "
+    "bifurcation.",
     9: "(a) Time evolution of the elastic Γ̄ˣ^{f→p} (solid), electric Γ̄ˣ^{elec} (dashed), hydrodynamic "
-       "Γ̄ˣ^{hydro} (dot-dashed) and total Γ̄ˣ^{total} (straight solid) torque (x-component) on the particle "
-       "with respect to its centre, where μ̄=635 and Ē=1.5. (b) Close-up view of the time-periodic state. "
-       "Shaded regions indicate when the elastic Γ̄ˣ^{f→p} and hydrodynamic Γ̄ˣ^{hydro} torques have "
-       "opposite signs.",
+    "Γ̄ˣ^{hydro} (dot-dashed) and total Γ̄ˣ^{total} (straight solid) torque (x-component) on the particle "
+    "with respect to its centre, where μ̄=635 and Ē=1.5. (b) Close-up view of the time-periodic state. "
+    "Shaded regions indicate when the elastic Γ̄ˣ^{f→p} and hydrodynamic Γ̄ˣ^{hydro} torques have "
+    "opposite signs.",
     13: "The real σ_r and imaginary σ_i part of the complex growth rate σ = σ_r + iσ_i versus μ̄ for two "
-        "electric fields (a) Ē=1.15 and (b) Ē=1.5, where the size ratio α=0.3. Theoretical (LSA) and "
-        "numerical predictions are denoted by red curves and blue symbols, respectively. The intersection of "
-        "σ_r(μ̄) with σ=0 gives the critical EEV value μ̄_cri1 (indicated by diamonds and pentagrams for "
-        "theoretical and numerical results, respectively) corresponding to the onset of instability.",
+    "electric fields (a) Ē=1.15 and (b) Ē=1.5, where the size ratio α=0.3. Theoretical (LSA) and "
+    "numerical predictions are denoted by red curves and blue symbols, respectively. The intersection of "
+    "σ_r(μ̄) with σ=0 gives the critical EEV value μ̄_cri1 (indicated by diamonds and pentagrams for "
+    "theoretical and numerical results, respectively) corresponding to the onset of instability.",
     14: "The LSA (hollow symbols) and numerical (filled symbols) predictions of the critical EEV number "
-        "μ̄_cri1 (versus Ē) at which instability occurs through a Hopf bifurcation, for size ratios α=0.2 "
-        "(circles), 0.3 (squares), 0.4 (diamonds) and 0.5 (triangles).",
-    16: "(a) Numerical results of the rotational velocity magnitudes of the minimal model versus μ̆ by solving "
-        "equations (5.5) and (5.6), where (Ē,α)=(1.5, 0.3); diamonds and circles denote those of the particle "
-        "and rod #2, respectively. μ̆_cri1 and μ̆_cri2 separate the three μ̆-dependent regimes: stationary, "
-        "wiggling (blue) and steady spinning (red). (b) LSA (red) and numerical (blue) results of the real σ_r "
-        "and imaginary σ_i parts of the complex growth rate σ versus μ̆, where (Ē,α)=(1.5,0.3). μ̆_cri0 "
-        "distinguishes whether the perturbations decay monotonically when μ̆ < μ̆_cri0 or in an oscillatory "
-        "manner when μ̆_cri0 < μ̆ < μ̆_cri1.",
+    "μ̄_cri1 (versus Ē) at which instability occurs through a Hopf bifurcation, for size ratios α=0.2 "
+    "(circles), 0.3 (squares), 0.4 (diamonds) and 0.5 (triangles).",
+    16: "(a) Numerical results of the rotational velocity magnitudes of the minimal model versus μ̆ by "
+    "solving "
+    "equations (eq. non_model_vel) and (eq. non_P_model), where (Ē,α)=(1.5, 0.3); diamonds and circles "
+    "denote those of the particle "
+    "and rod #2, respectively. μ̆_cri1 and μ̆_cri2 separate the three μ̆-dependent regimes: stationary, "
+    "wiggling (blue) and steady spinning (red). (b) LSA (red) and numerical (blue) results of the real σ_r "
+    "and imaginary σ_i parts of the complex growth rate σ versus μ̆, where (Ē,α)=(1.5,0.3). μ̆_cri0 "
+    "distinguishes whether the perturbations decay monotonically when μ̆ < μ̆_cri0 or in an oscillatory "
+    "manner when μ̆_cri0 < μ̆ < μ̆_cri1.",
 }
 
 #: Numbers the paper quotes (figure, quantity, value as printed).

@@ -88,9 +88,13 @@ def make(out_dir, ctx) -> FigureOutput:
         if ctx.fast:
             mus = FAST_MUS[E]
         else:
-            mus = mu_grid_around(lsa_critical_mu(E, ALPHA), FULL_FACTORS,
-                                 (450, 500, 550, 600, 650, 700, 800, 1000) if E == 1.5 else
-                                 (8000, 10000, 12000, 14000, 16000, 20000))
+            mus = mu_grid_around(
+                lsa_critical_mu(E, ALPHA),
+                FULL_FACTORS,
+                (450, 500, 550, 600, 650, 700, 800, 1000)
+                if E == 1.5
+                else (8000, 10000, 12000, 14000, 16000, 20000),
+            )
         pts = [Point.from_values({"E": E, "mu": m, "alpha": ALPHA, **ctx.numerics("growth")}) for m in mus]
         got = ctx.rows(pts, desc=f"fig13 E={E:g}")
         rows = [got[p.key] for p in pts]
@@ -115,11 +119,27 @@ def make(out_dir, ctx) -> FigureOutput:
         mc_lsa = lsa_critical_mu(E, ALPHA, "leading-order")
         mc_sim = zero_crossing(mu, sr)
         if math.isfinite(mc_lsa):
-            ax_r.plot([mc_lsa], [0], "D", mfc="none", mec="tab:red", ms=9, mew=1.5,
-                      label=rf"LSA $\bar\mu_{{cri1}}$={mc_lsa:.4g}")
+            ax_r.plot(
+                [mc_lsa],
+                [0],
+                "D",
+                mfc="none",
+                mec="tab:red",
+                ms=9,
+                mew=1.5,
+                label=rf"LSA $\bar\mu_{{cri1}}$={mc_lsa:.4g}",
+            )
         if math.isfinite(mc_sim):
-            ax_r.plot([mc_sim], [0], "*", color="tab:blue", ms=14, mec="k", mew=0.5,
-                      label=rf"simulation $\bar\mu_{{cri1}}$={mc_sim:.4g}")
+            ax_r.plot(
+                [mc_sim],
+                [0],
+                "*",
+                color="tab:blue",
+                ms=14,
+                mec="k",
+                mew=0.5,
+                label=rf"simulation $\bar\mu_{{cri1}}$={mc_sim:.4g}",
+            )
         if not np.isfinite(sr).any():
             notes.append(f"E={E:g}: no growth rate could be fitted to the runs (too short?)")
         ax_r.set_ylabel(r"$\sigma_r$")
@@ -127,8 +147,14 @@ def make(out_dir, ctx) -> FigureOutput:
         ax_i.set_xlabel(r"$\bar\mu$")
         ax_r.set_title(rf"$\bar E$ = {E:g}, $\alpha$ = {ALPHA:g}", fontsize=9)
         ax_r.legend(fontsize=6.5, loc="best")
-        numbers.append(Number("13", f"μ̄_cri1 at Ē={E:g}: LSA vs simulation",
-                              "agree quantitatively" if E == 1.15 else "agree qualitatively",
-                              f"{fmt(mc_lsa)} vs {fmt(mc_sim)}", "simulation: σ_r = 0 between runs"))
+        numbers.append(
+            Number(
+                "13",
+                f"μ̄_cri1 at Ē={E:g}: LSA vs simulation",
+                "agree quantitatively" if E == 1.15 else "agree qualitatively",
+                f"{fmt(mc_lsa)} vs {fmt(mc_sim)}",
+                "simulation: σ_r = 0 between runs",
+            )
+        )
     path = finish(fig, out_dir, 13, fast=ctx.fast, notes=notes)
     return FigureOutput(13, path, numbers, notes)

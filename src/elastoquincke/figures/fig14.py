@@ -54,8 +54,19 @@ def make(out_dir, ctx) -> FigureOutput:
         Es = fields_for(alpha, 3 if ctx.fast else 5)
         lsa = np.array([lsa_critical_mu(E, alpha, "leading-order") for E in Es])
         if np.isfinite(lsa).any():
-            ax.plot(Es, lsa, MARKERS[alpha], mfc="none", mec=COLORS[alpha], ms=8, mew=1.3, ls="-",
-                    color=COLORS[alpha], lw=0.5, label=rf"LSA, $\alpha$={alpha:g}")
+            ax.plot(
+                Es,
+                lsa,
+                MARKERS[alpha],
+                mfc="none",
+                mec=COLORS[alpha],
+                ms=8,
+                mew=1.3,
+                ls="-",
+                color=COLORS[alpha],
+                lw=0.5,
+                label=rf"LSA, $\alpha$={alpha:g}",
+            )
         else:
             notes.append(f"alpha={alpha:g}: no LSA (elastoquincke.theory.dispersion missing or no root)")
         if exact is not None and not ctx.fast:
@@ -77,20 +88,39 @@ def make(out_dir, ctx) -> FigureOutput:
                 mus = mus[1:4]
             base = {"E": E, "alpha": alpha, **ctx.numerics("growth")}
             per_round = ctx.runner.workers if ctx.runner.kind == "pool" else 1
-            th, _rows = critical_mu_growth(mus, base=base, store=ctx.store.root, runner=ctx.runner,
-                                           rounds=0 if ctx.fast else 3, per_round=per_round,
-                                           mu_tol=0.002 * (guess if math.isfinite(guess) else 1000.0),
-                                           progress=ctx.progress)
+            th, _rows = critical_mu_growth(
+                mus,
+                base=base,
+                store=ctx.store.root,
+                runner=ctx.runner,
+                rounds=0 if ctx.fast else 3,
+                per_round=per_round,
+                mu_tol=0.002 * (guess if math.isfinite(guess) else 1000.0),
+                progress=ctx.progress,
+            )
             sims.append(th.value)
             if not th.bracket:
                 notes.append(f"alpha={alpha:g}, E={E:g}: {th.note}")
         sims = np.array(sims)
         if np.isfinite(sims).any():
-            ax.plot(sim_E, sims, MARKERS[alpha], color=COLORS[alpha], ms=7, ls="none",
-                    label=rf"simulation, $\alpha$={alpha:g}")
+            ax.plot(
+                sim_E,
+                sims,
+                MARKERS[alpha],
+                color=COLORS[alpha],
+                ms=7,
+                ls="none",
+                label=rf"simulation, $\alpha$={alpha:g}",
+            )
         if alpha == 0.3:
-            numbers.append(Number("14", "μ̄_cri1 at α=0.3: LSA / simulation, per Ē", "(plotted, not quoted)",
-                                  "; ".join(f"Ē={E:g}: {fmt(lsa[Es.index(E)])} / {fmt(s)}" for E, s in zip(sim_E, sims))))
+            numbers.append(
+                Number(
+                    "14",
+                    "μ̄_cri1 at α=0.3: LSA / simulation, per Ē",
+                    "(plotted, not quoted)",
+                    "; ".join(f"Ē={E:g}: {fmt(lsa[Es.index(E)])} / {fmt(s)}" for E, s in zip(sim_E, sims)),
+                )
+            )
     ax.set_yscale("log")
     ax.set_xlabel(r"$\bar E$")
     ax.set_ylabel(r"$\bar\mu_{cri1}$")

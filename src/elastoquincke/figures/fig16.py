@@ -20,8 +20,29 @@ __all__ = ["make", "MUS"]
 
 E = 1.5
 ALPHA = 0.3
-MUS = (1000.0, 1500.0, 2000.0, 2300.0, 2400.0, 2450.0, 2500.0, 2550.0, 2600.0, 2700.0, 3000.0, 3500.0,
-       4000.0, 4200.0, 4250.0, 4300.0, 4350.0, 4400.0, 4600.0, 5000.0, 6000.0)
+MUS = (
+    1000.0,
+    1500.0,
+    2000.0,
+    2300.0,
+    2400.0,
+    2450.0,
+    2500.0,
+    2550.0,
+    2600.0,
+    2700.0,
+    3000.0,
+    3500.0,
+    4000.0,
+    4200.0,
+    4250.0,
+    4300.0,
+    4350.0,
+    4400.0,
+    4600.0,
+    5000.0,
+    6000.0,
+)
 FAST_MUS = (2000.0, 3000.0, 5000.0)
 GROWTH_FACTORS = (0.8, 0.9, 0.95, 1.05, 1.1, 1.2)
 
@@ -65,8 +86,13 @@ def make(out_dir, ctx) -> FigureOutput:
     rows: list[dict] = []
     if minimal is not None:
         save = ctx.numerics("minimal")["save_every"]
-        pts = [Point.from_values({"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save},
-                                 model="minimal") for m in mus]
+        pts = [
+            Point.from_values(
+                {"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save},
+                model="minimal",
+            )
+            for m in mus
+        ]
         got = ctx.rows(pts, desc="fig16 minimal")
         for p in pts:
             r = dict(got[p.key])
@@ -74,14 +100,28 @@ def make(out_dir, ctx) -> FigureOutput:
             r["omega_magnitude"] = s.get("omega_magnitude", math.nan)
             r["omega1_magnitude"] = s.get("omega1_magnitude", math.nan)
             rows.append(r)
-        diagram = [{"mu": r["mu"], "regime": r["regime"] or "undecided", "omega_magnitude": r["omega_magnitude"],
-                    "omega1_magnitude": r["omega1_magnitude"]} for r in rows]
+        diagram = [
+            {
+                "mu": r["mu"],
+                "regime": r["regime"] or "undecided",
+                "omega_magnitude": r["omega_magnitude"],
+                "omega1_magnitude": r["omega1_magnitude"],
+            }
+            for r in rows
+        ]
         if hasattr(minimal, "plot_diagram"):
             minimal.plot_diagram(E, ALPHA, diagram, None, ax=ax_a)
         else:
-            ax_a.plot([d["mu"] for d in diagram], [d["omega_magnitude"] for d in diagram], "D", label="particle")
-            ax_a.plot([d["mu"] for d in diagram], [d["omega1_magnitude"] for d in diagram], "o", mfc="none",
-                      label="rod #2")
+            ax_a.plot(
+                [d["mu"] for d in diagram], [d["omega_magnitude"] for d in diagram], "D", label="particle"
+            )
+            ax_a.plot(
+                [d["mu"] for d in diagram],
+                [d["omega1_magnitude"] for d in diagram],
+                "o",
+                mfc="none",
+                label="rod #2",
+            )
             ax_a.legend(fontsize=7)
     else:
         note_on(ax_a, "elastoquincke.minimal is not installed")
@@ -92,8 +132,10 @@ def make(out_dir, ctx) -> FigureOutput:
     for b, col in ((b1, "tab:green"), (b2, "tab:purple")):
         if b:
             ax_a.axvspan(*b, color=col, alpha=0.15, lw=0)
-    ax_a.set_title(ax_a.get_title() + "  (shaded: simulated brackets of $\\breve\\mu_{cri1}$, $\\breve\\mu_{cri2}$)",
-                   fontsize=8)
+    ax_a.set_title(
+        ax_a.get_title() + "  (shaded: simulated brackets of $\\breve\\mu_{cri1}$, $\\breve\\mu_{cri2}$)",
+        fontsize=8,
+    )
 
     # (b) dispersion: LSA lines + simulated growth rates near mu_cri1
     c0 = c1 = math.nan
@@ -119,8 +161,12 @@ def make(out_dir, ctx) -> FigureOutput:
             s = lsa.leading_growth_rate(Params(E=E, mu=m, alpha=ALPHA))
             period = 2 * math.pi / s.imag if s.imag > 0 else 50.0
             t_end = ctx.numerics("minimal")["t_end"] if ctx.fast else float(f"{30.0 / 0.7 + 25 * period:.4g}")
-            gpts.append(Point.from_values({"E": E, "mu": m, "alpha": ALPHA, "t_end": t_end, "eps_P": 1e-6,
-                                           "save_every": 0.05}, model="minimal"))
+            gpts.append(
+                Point.from_values(
+                    {"E": E, "mu": m, "alpha": ALPHA, "t_end": t_end, "eps_P": 1e-6, "save_every": 0.05},
+                    model="minimal",
+                )
+            )
         got = ctx.rows(gpts, desc="fig16 growth")
         gm = np.array([p.params.mu for p in gpts])
         gr = np.array([got[p.key]["growth_rate"] for p in gpts], dtype=float)
@@ -133,8 +179,13 @@ def make(out_dir, ctx) -> FigureOutput:
     numbers += [
         Number("16", "μ̆_cri0 (Ē=1.5, α=0.3)", "≈ 345", fmt(c0, ".4g"), "LSA (Σ = 0)"),
         Number("16", "μ̆_cri1 (Ē=1.5, α=0.3)", "≈ 2513", f"LSA {fmt(c1, '.5g')}; runs {fmt_bracket(b1)}"),
-        Number("16", "μ̆_cri2 (Ē=1.5, α=0.3)", "≈ 4300", f"runs {fmt_bracket(b2)}",
-               "between neighbouring runs of the diagram"),
+        Number(
+            "16",
+            "μ̆_cri2 (Ē=1.5, α=0.3)",
+            "≈ 4300",
+            f"runs {fmt_bracket(b2)}",
+            "between neighbouring runs of the diagram",
+        ),
     ]
     path = finish(fig, out_dir, 16, fast=ctx.fast, notes=notes)
     return FigureOutput(16, path, numbers, notes)

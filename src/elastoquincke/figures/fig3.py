@@ -25,17 +25,34 @@ def make(out_dir, ctx) -> FigureOutput:
             continue
         ax.plot(ds["t"].values, ds["omega"].values, lw=0.7, color="C0")
         ax.set_ylabel(r"$\bar\Omega$")
-        ax.set_title(rf"$\bar\mu$ = {mu:g}: {row['regime']}" + (f" ({row['reason'][:60]})" if row["regime"] ==
-                                                                   "undecided" else ""), fontsize=9)
+        ax.set_title(
+            rf"$\bar\mu$ = {mu:g}: {row['regime']}"
+            + (f" ({row['reason'][:60]})" if row["regime"] == "undecided" else ""),
+            fontsize=9,
+        )
     axes[-1, 0].set_xlabel(r"$\bar t$")
     r635, r2000 = runs[635.0][1], runs[2000.0][1]
     numbers = [
-        Number("3", "Ω̄ amplitude of the periodic state, μ̄=635, Ē=1.5", "≈ 0.1", fmt(r635["omega_amplitude"]),
-               f"regime: {r635['regime']}"),
-        Number("3", "steady Ω̄ of the spinning state, μ̄=2000, Ē=1.5", "≈ −0.6", fmt(r2000["omega_mean"]),
-               f"regime: {r2000['regime']}"),
-        Number("3", "regimes at μ̄ = 600, 635, 2000", "stationary, undulating, spinning",
-               ", ".join(runs[m][1]["regime"] for m in MUS)),
+        Number(
+            "3",
+            "Ω̄ amplitude of the periodic state, μ̄=635, Ē=1.5",
+            "≈ 0.1",
+            fmt(r635["omega_amplitude"]),
+            f"regime: {r635['regime']}",
+        ),
+        Number(
+            "3",
+            "steady Ω̄ of the spinning state, μ̄=2000, Ē=1.5",
+            "≈ −0.6",
+            fmt(r2000["omega_mean"]),
+            f"regime: {r2000['regime']}",
+        ),
+        Number(
+            "3",
+            "regimes at μ̄ = 600, 635, 2000",
+            "stationary, undulating, spinning",
+            ", ".join(runs[m][1]["regime"] for m in MUS),
+        ),
     ]
     for m in MUS:
         if runs[m][1]["regime"] != PAPER_REGIMES[m]:

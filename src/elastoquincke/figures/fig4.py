@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ..analysis import growth_rate, local_peaks, periodic_state
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, note_on, panel_label, timed
+from ._common import ALPHA, FigureOutput, Number, finish, fmt, note_on, panel_label, timed
 
 __all__ = ["make", "MU", "E"]
 
@@ -22,7 +22,7 @@ def _growth_window(t, om, fit, kappa: float) -> tuple[float, float]:
     dipole transient t < 10/κ), at least to the end of the growth fit."""
     t_skip = t[0] + 10.0 / max(kappa, 1e-12)
     a = np.abs(om)
-    tail = a[int(0.8 * a.size):]
+    tail = a[int(0.8 * a.size) :]
     level = 0.9 * (tail.max() if tail.size else a.max())
     above = np.flatnonzero((a >= level) & (t > t_skip))
     t1 = float(t[above[0]]) if above.size else float(t[-1])
@@ -108,7 +108,9 @@ def make(out_dir, ctx) -> FigureOutput:
     cols = plt.get_cmap("viridis")(np.linspace(0, 0.9, 6))
     for k in range(6):
         ax_b.plot(ti[k], oi[k], "o", color=cols[k], ms=6)
-        ax_b.annotate(rf"$\bar t_{k + 1}$", (ti[k], oi[k]), textcoords="offset points", xytext=(3, 5), fontsize=7)
+        ax_b.annotate(
+            rf"$\bar t_{k + 1}$", (ti[k], oi[k]), textcoords="offset points", xytext=(3, 5), fontsize=7
+        )
     ax_b.set_xlabel(r"$\bar t$")
     ax_b.set_ylabel(r"$\bar\Omega$")
     ax_b.set_title("time-periodic phase: " + how, fontsize=8)
@@ -144,9 +146,15 @@ def make(out_dir, ctx) -> FigureOutput:
     ax_d.set_xlabel(r"$\bar y_p$")
     ax_d.set_ylabel(r"$\bar z_p$")
     ax_d.set_title(rf"trajectory of the particle centre, $\bar t\in$[{t[0]:g}, {t[-1]:g}]", fontsize=9)
-    numbers.append(Number("4a", "growth rate σ_r of the local peaks, μ̄=635", "(slope of the inset)",
-                          fmt(fit.rate), f"fit over t̄ ∈ [{fmt(fit.t_start)}, {fmt(fit.t_end)}], "
-                          f"{fit.n_points} peaks"))
+    numbers.append(
+        Number(
+            "4a",
+            "growth rate σ_r of the local peaks, μ̄=635",
+            "(slope of the inset)",
+            fmt(fit.rate),
+            f"fit over t̄ ∈ [{fmt(fit.t_start)}, {fmt(fit.t_end)}], {fit.n_points} peaks",
+        )
+    )
     if not math.isfinite(fit.rate):
         notes.append(f"no linear phase found: {fit.reason}")
     path = finish(fig, out_dir, 4, fast=ctx.fast, notes=notes)

@@ -24,10 +24,20 @@ def make(out_dir, ctx) -> FigureOutput:
             continue
         ax.plot(ds["t"].values, ds["omega"].values, lw=0.7, color="C0")
         ax.set_ylabel(r"$\bar\Omega$")
-        ax.set_title(rf"$\bar\mu$ = {mu:g}, $\bar E$ = 1.5: {row['regime']}, period {fmt(row['period'])}, "
-                     rf"$\bar\Omega^{{mag}}$ = {fmt(row['omega_amplitude'])}", fontsize=9)
-        numbers.append(Number("5", f"Ω̄^mag and period at μ̄={mu:g}", "(not quoted)",
-                              f"{fmt(row['omega_amplitude'])}, {fmt(row['period'])}", f"regime: {row['regime']}"))
+        ax.set_title(
+            rf"$\bar\mu$ = {mu:g}, $\bar E$ = 1.5: {row['regime']}, period {fmt(row['period'])}, "
+            rf"$\bar\Omega^{{mag}}$ = {fmt(row['omega_amplitude'])}",
+            fontsize=9,
+        )
+        numbers.append(
+            Number(
+                "5",
+                f"Ω̄^mag and period at μ̄={mu:g}",
+                "(not quoted)",
+                f"{fmt(row['omega_amplitude'])}, {fmt(row['period'])}",
+                f"regime: {row['regime']}",
+            )
+        )
         if row["regime"] != "oscillating":
             notes.append(f"mu={mu:g}: regime {row['regime']} (paper: undulating) {row['reason'][:80]}")
     axes[-1, 0].set_xlabel(r"$\bar t$")

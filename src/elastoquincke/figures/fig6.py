@@ -46,9 +46,17 @@ def thresholds_for(ctx, E: float):  # noqa: N803
         mus = mu_grid_around(lsa_critical_mu(E, ALPHA), FULL_FACTORS, np.arange(200.0, 8001.0, 200.0))
         rounds, fit_points = 4, 5
     per_round = ctx.runner.workers if ctx.runner.kind == "pool" else 1
-    return locate_thresholds(mus, base=base, out=ctx.cache / "sweeps" / ctx.mode / f"fig6-E{E:g}",
-                             store=ctx.store.root, runner=ctx.runner, rounds=rounds, per_round=per_round,
-                             fit_points=fit_points, progress=ctx.progress)
+    return locate_thresholds(
+        mus,
+        base=base,
+        out=ctx.cache / "sweeps" / ctx.mode / f"fig6-E{E:g}",
+        store=ctx.store.root,
+        runner=ctx.runner,
+        rounds=rounds,
+        per_round=per_round,
+        fit_points=fit_points,
+        progress=ctx.progress,
+    )
 
 
 @_timed
@@ -70,8 +78,16 @@ def make(out_dir, ctx) -> FigureOutput:
                 ax.axvspan(*th.bracket, color=color, alpha=0.2, lw=0)
                 ax.axvline(th.value, color=color, lw=0.8, ls=":")
                 lab = r"$\bar\mu_{cri1}$" if th.name == "mu_cri1" else r"$\bar\mu_{cri2}$"
-                ax.text(th.value, 0.97, f" {lab}={th.value:.4g}", transform=ax.get_xaxis_transform(),
-                        color=color, fontsize=7, va="top", rotation=90)
+                ax.text(
+                    th.value,
+                    0.97,
+                    f" {lab}={th.value:.4g}",
+                    transform=ax.get_xaxis_transform(),
+                    color=color,
+                    fontsize=7,
+                    va="top",
+                    rotation=90,
+                )
             elif th.note:
                 notes.append(f"E={E:g} {th.name}: {th.note}")
         ax.set_xscale("log")
@@ -88,9 +104,14 @@ def make(out_dir, ctx) -> FigureOutput:
             x = np.array(fit.mu)
             axf.plot(x, np.array(fit.amplitude) ** 2, "^", color="tab:blue", ms=6, label="undulating")
             xx = np.linspace(min(fit.mu_c if math.isfinite(fit.mu_c) else x.min(), x.min()), x.max(), 50)
-            axf.plot(xx, fit.slope * xx + fit.intercept, "k-", lw=0.8,
-                     label=rf"fit: $\bar\mu_{{cri1}}$ = {fit.mu_c:.4g} $\pm$ {fit.mu_c_stderr:.2g}, "
-                           rf"$R^2$ = {fit.r2:.4f}")
+            axf.plot(
+                xx,
+                fit.slope * xx + fit.intercept,
+                "k-",
+                lw=0.8,
+                label=rf"fit: $\bar\mu_{{cri1}}$ = {fit.mu_c:.4g} $\pm$ {fit.mu_c_stderr:.2g}, "
+                rf"$R^2$ = {fit.r2:.4f}",
+            )
             axf.axhline(0, color="0.5", lw=0.5)
             axf.legend(fontsize=7, loc="upper left")
         else:
@@ -99,13 +120,32 @@ def make(out_dir, ctx) -> FigureOutput:
         axf.set_ylabel(r"$(\bar\Omega^{mag})^2$")
         d = res.to_dict()
         if E == 1.5:
-            numbers.append(Number("6b", "μ̄_cri1 at Ē=1.5", "∈ (600, 635)",
-                                  f"∈ {fmt_bracket(res.cri1.bracket)}", f"midpoint {fmt(res.cri1.value)}"))
-            numbers.append(Number("6e", "μ̄_cri1 at Ē=1.5 from the (Ω̄^mag)² fit", "(Fig. 6e, not quoted)",
-                                  fmt(d.get("mu_cri1_extrapolated")),
-                                  f"R² = {fmt(d.get('mu_cri1_fit_r2'))}, {d.get('mu_cri1_fit_points', 0)} points"))
-        numbers.append(Number("6", f"μ̄_cri1, μ̄_cri2 at Ē={E:g}", "(not quoted)",
-                              f"{fmt_bracket(res.cri1.bracket)}, {fmt_bracket(res.cri2.bracket)}",
-                              f"{len(rows)} runs"))
+            numbers.append(
+                Number(
+                    "6b",
+                    "μ̄_cri1 at Ē=1.5",
+                    "∈ (600, 635)",
+                    f"∈ {fmt_bracket(res.cri1.bracket)}",
+                    f"midpoint {fmt(res.cri1.value)}",
+                )
+            )
+            numbers.append(
+                Number(
+                    "6e",
+                    "μ̄_cri1 at Ē=1.5 from the (Ω̄^mag)² fit",
+                    "(Fig. 6e, not quoted)",
+                    fmt(d.get("mu_cri1_extrapolated")),
+                    f"R² = {fmt(d.get('mu_cri1_fit_r2'))}, {d.get('mu_cri1_fit_points', 0)} points",
+                )
+            )
+        numbers.append(
+            Number(
+                "6",
+                f"μ̄_cri1, μ̄_cri2 at Ē={E:g}",
+                "(not quoted)",
+                f"{fmt_bracket(res.cri1.bracket)}, {fmt_bracket(res.cri2.bracket)}",
+                f"{len(rows)} runs",
+            )
+        )
     path = finish(fig, out_dir, 6, fast=ctx.fast, notes=notes)
     return FigureOutput(6, path, numbers, notes)

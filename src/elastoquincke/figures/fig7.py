@@ -59,7 +59,11 @@ def optimum(mu, U) -> tuple[float, float]:
 
 
 def _oscillating(rows):
-    return [r for r in rows if r.get("regime") == "oscillating" and math.isfinite(float(r.get("swim_speed", math.nan)))]
+    return [
+        r
+        for r in rows
+        if r.get("regime") == "oscillating" and math.isfinite(float(r.get("swim_speed", math.nan)))
+    ]
 
 
 def _rows_for_field(ctx, E: float, extra_mus=()):  # noqa: N803
@@ -95,10 +99,15 @@ def make(out_dir, ctx) -> FigureOutput:
             T1, T2 = float(ps.phase_times[0]), float(ps.phase_times[-1])
             p1 = (np.interp(T1, t, y), np.interp(T1, t, z))
             p2 = (np.interp(T2, t, y), np.interp(T2, t, z))
-            ax.annotate("", xy=p2, xytext=p1, arrowprops=dict(arrowstyle="->", ls="--", color="tab:red", lw=1.2))
+            ax.annotate(
+                "", xy=p2, xytext=p1, arrowprops=dict(arrowstyle="->", ls="--", color="tab:red", lw=1.2)
+            )
             D = math.hypot(p2[0] - p1[0], p2[1] - p1[1])
-            ax.set_title(rf"$\bar\mu$=635: $\mathcal{{U}} = \bar{{\mathcal{{D}}}}/(\bar T_2-\bar T_1)$ = "
-                         rf"{D / (T2 - T1):.3g}", fontsize=9)
+            ax.set_title(
+                rf"$\bar\mu$=635: $\mathcal{{U}} = \bar{{\mathcal{{D}}}}/(\bar T_2-\bar T_1)$ = "
+                rf"{D / (T2 - T1):.3g}",
+                fontsize=9,
+            )
         else:
             ax.set_title(r"$\bar\mu$=635 (no periodic state: no $\mathcal{U}$)", fontsize=9)
             notes.append("(a): no converged periodic state in the mu=635 run")
@@ -114,8 +123,15 @@ def make(out_dir, ctx) -> FigureOutput:
     if osc:
         ax.plot([r["mu"] for r in osc], [r["swim_speed"] for r in osc], "o-", color="tab:blue", ms=4, lw=0.8)
         if math.isfinite(mu_opt):
-            ax.plot([mu_opt], [U_opt], "*", color="tab:red", ms=12, label=rf"$\bar\mu_{{opt}}$={mu_opt:.4g}, "
-                    rf"$\mathcal{{U}}_{{opt}}$={U_opt:.3g}")
+            ax.plot(
+                [mu_opt],
+                [U_opt],
+                "*",
+                color="tab:red",
+                ms=12,
+                label=rf"$\bar\mu_{{opt}}$={mu_opt:.4g}, "
+                rf"$\mathcal{{U}}_{{opt}}$={U_opt:.3g}",
+            )
             ax.legend(fontsize=7)
     else:
         note_on(ax, "no undulating run at E=1.5 (fast version: runs too short)")
@@ -125,7 +141,9 @@ def make(out_dir, ctx) -> FigureOutput:
     ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"$\mathcal{U}$")
     ax.set_title(r"$\bar E$ = 1.5", fontsize=9)
-    numbers.append(Number("7b", "𝒰_opt at Ē=1.5", "≈ 6×10⁻³", fmt(U_opt, ".3g"), f"{len(osc)} undulating runs"))
+    numbers.append(
+        Number("7b", "𝒰_opt at Ē=1.5", "≈ 6×10⁻³", fmt(U_opt, ".3g"), f"{len(osc)} undulating runs")
+    )
     numbers.append(Number("7b", "μ̄_opt at Ē=1.5", "≈ 825", fmt(mu_opt, ".4g")))
     # (c) mu_opt and U_opt versus E
     ax = axes[0, 2]
@@ -154,7 +172,14 @@ def make(out_dir, ctx) -> FigureOutput:
         E_best = math.nan
     ax.set_xlabel(r"$\bar E$")
     ax.set_ylabel(r"$\bar\mu_{opt}$", color="tab:blue")
-    numbers.append(Number("7c", "Ē of the largest 𝒰_opt", "≈ 1.55–1.6", fmt(E_best, ".3g"),
-                          "fields: " + ", ".join(f"{e:g}" for e in fields)))
+    numbers.append(
+        Number(
+            "7c",
+            "Ē of the largest 𝒰_opt",
+            "≈ 1.55–1.6",
+            fmt(E_best, ".3g"),
+            "fields: " + ", ".join(f"{e:g}" for e in fields),
+        )
+    )
     path = finish(fig, out_dir, 7, fast=ctx.fast, notes=notes)
     return FigureOutput(7, path, numbers, notes)

@@ -17,7 +17,7 @@ __all__ = ["make", "MUS"]
 
 MUS = (500.0, 2000.0, 8000.0)
 FULL_FIELDS = tuple(float(v) for v in np.round(np.arange(0.9, 2.001, 0.05), 3))
-FAST_FIELDS = (0.9, 1.3, 1.7, 2.1)
+FAST_FIELDS = (0.9, 1.5, 2.1)
 
 
 @_timed
@@ -28,12 +28,16 @@ def make(out_dir, ctx) -> FigureOutput:
     ax = axes[0, 0]
     kappa = Params(E=1.5, mu=1.0, alpha=ALPHA).kappa
     EE = np.linspace(1.0, max(fields), 200)
-    ax.plot(EE, kappa * np.sqrt(EE**2 - 1.0), "k-", lw=1.2, label=r"$\bar\Omega_{QR}=\kappa\sqrt{\bar E^2-1}$")
+    ax.plot(
+        EE, kappa * np.sqrt(EE**2 - 1.0), "k-", lw=1.2, label=r"$\bar\Omega_{QR}=\kappa\sqrt{\bar E^2-1}$"
+    )
     ax.plot([1.0], [0.0], "s", mfc="none", mec="k", ms=9, label=r"$\bar E=1$ (pitchfork)")
     numbers, notes = [], []
     colors = ("tab:blue", "tab:orange", "tab:green")
     for mu, col in zip(MUS, colors):
-        tab = ctx.sweep(f"fig8-mu{mu:g}", {"E": list(fields)}, {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8")})
+        tab = ctx.sweep(
+            f"fig8-mu{mu:g}", {"E": list(fields)}, {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8")}
+        )
         rows = table_rows(tab)
         E = np.array([r["E"] for r in rows])
         amp = np.array([r["omega_amplitude"] for r in rows], dtype=float)
@@ -43,17 +47,34 @@ def make(out_dir, ctx) -> FigureOutput:
         plot_regimes(ax, E, amp, reg, ms=4)
         ax.plot([], [], "-", color=col, label=rf"$\bar\mu$ = {mu:g}")
         ecs = []
-        for side, mark, mcol, name in ((side_cri1, "*", "limegreen", "E_cri1"), (side_cri2, "*", "magenta", "E_cri2")):
+        for side, mark, mcol, name in (
+            (side_cri1, "*", "limegreen", "E_cri1"),
+            (side_cri2, "*", "magenta", "E_cri2"),
+        ):
             lo, hi, note = find_bracket(rows, "E", side)
             if lo is None:
                 ecs.append("—")
                 continue
             Ec = 0.5 * (lo["E"] + hi["E"])
-            ax.plot([Ec], [0.0 if name == "E_cri1" else float(np.nanmax(amp)) if ok.any() else 0.0], mark,
-                    color=mcol, ms=13, mec="k", mew=0.5)
+            ax.plot(
+                [Ec],
+                [0.0 if name == "E_cri1" else float(np.nanmax(amp)) if ok.any() else 0.0],
+                mark,
+                color=mcol,
+                ms=13,
+                mec="k",
+                mew=0.5,
+            )
             ecs.append(f"{fmt(Ec, '.3g')} ∈ ({lo['E']:g}, {hi['E']:g})")
-        numbers.append(Number("8", f"Ē_cri1, Ē_cri2 at μ̄={mu:g}", "(stars; not quoted)", "; ".join(ecs),
-                              "midpoints of the grid brackets"))
+        numbers.append(
+            Number(
+                "8",
+                f"Ē_cri1, Ē_cri2 at μ̄={mu:g}",
+                "(stars; not quoted)",
+                "; ".join(ecs),
+                "midpoints of the grid brackets",
+            )
+        )
     # one legend entry per regime only
     handles, labels = ax.get_legend_handles_labels()
     seen = {}
@@ -62,7 +83,9 @@ def make(out_dir, ctx) -> FigureOutput:
     ax.legend(seen.values(), seen.keys(), fontsize=7, loc="upper left")
     ax.set_xlabel(r"$\bar E$")
     ax.set_ylabel(r"$\bar\Omega^{mag}$")
-    ax.set_title(rf"$\alpha$ = {ALPHA:g}; stars: $\bar E_{{cri1}}$ (green), $\bar E_{{cri2}}$ (magenta)", fontsize=9)
+    ax.set_title(
+        rf"$\alpha$ = {ALPHA:g}; stars: $\bar E_{{cri1}}$ (green), $\bar E_{{cri2}}$ (magenta)", fontsize=9
+    )
     if not math.isfinite(kappa):
         notes.append("kappa undefined")
     path = finish(fig, out_dir, 8, fast=ctx.fast, notes=notes)

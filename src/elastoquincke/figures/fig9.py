@@ -4,8 +4,6 @@ the time-periodic state (b), shaded where the elastic and the hydrodynamic torqu
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..analysis import periodic_state, torque_balance
 from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, note_on, panel_label
 from ._common import timed as _timed
@@ -53,15 +51,35 @@ def make(out_dir, ctx) -> FigureOutput:
     sel = (t >= t0) & (t <= t1)
     _draw(ax, t, el, ec, hy, sel)
     opp = (el * hy < 0) & sel
-    ax.fill_between(t, 0, 1, where=opp, transform=ax.get_xaxis_transform(), color="0.85", lw=0,
-                    label="elastic and hydrodynamic of opposite sign")
+    ax.fill_between(
+        t,
+        0,
+        1,
+        where=opp,
+        transform=ax.get_xaxis_transform(),
+        color="0.85",
+        lw=0,
+        label="elastic and hydrodynamic of opposite sign",
+    )
     ax.set_title("close-up: " + how, fontsize=9)
     tb = torque_balance(t, el, ec, hy, t_start=t0, t_end=t1)
     tb_all = torque_balance(t, el, ec, hy)
-    numbers.append(Number("9", "total torque Γ̄ˣ^total (torque balance)", "= 0 (satisfied numerically)",
-                          f"max |total| = {fmt(tb_all.max_abs_residual, '.2e')}",
-                          f"relative {fmt(tb_all.max_relative_residual, '.2e')}"))
-    numbers.append(Number("9b", "fraction of the shown time with elastic, hydrodynamic torques of opposite sign",
-                          "(shaded; not quoted)", fmt(tb.opposite_sign_fraction, ".3g")))
+    numbers.append(
+        Number(
+            "9",
+            "total torque Γ̄ˣ^total (torque balance)",
+            "= 0 (satisfied numerically)",
+            f"max |total| = {fmt(tb_all.max_abs_residual, '.2e')}",
+            f"relative {fmt(tb_all.max_relative_residual, '.2e')}",
+        )
+    )
+    numbers.append(
+        Number(
+            "9b",
+            "fraction of the shown time with elastic, hydrodynamic torques of opposite sign",
+            "(shaded; not quoted)",
+            fmt(tb.opposite_sign_fraction, ".3g"),
+        )
+    )
     path = finish(fig, out_dir, 9, fast=ctx.fast, notes=notes)
     return FigureOutput(9, path, numbers, notes)

@@ -33,6 +33,11 @@ from .banded import band_solve
 
 __all__ = ["HAVE_NUMBA", "bdf_system", "bdf_step", "CO"]
 
+#: columns (and rows) of node j are OT + 3j (tension), OY + 3j (y), OZ + 3j (z). Pivoting pairs
+#: the column of T_j with the tension equation of node j+1 (the penalty makes these rows nearly
+#: inextensibility constraints between r_j and r_{j+2}), about one row swap per node.
+OT, OY, OZ = 5, 6, 7
+
 #: layout of the float parameter vector ``co`` (a0 is set per step: 1/Δt for the first-order start,
 #: 3/(2Δt) for BDF2)
 CO = ("h", "mu", "c", "beta_p", "kappa", "eta", "E", "alpha", "drag", "sb", "a0", "dt", "tau")
@@ -69,7 +74,8 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
     q = 0
     s3 = h**3
     sc = h**4 / abs(c)
-    st = h**2 / (2.0 * abs(c))
+    # fila_T rows: T coefficients O(1), penalty coefficients of r (~ mu beta h / 2|c|) kept O(1) too
+    st = h**2 / (2.0 * abs(c)) / (1.0 + mu * beta * h / (2.0 * abs(c)))
     cth = math.cos(th_ext)
     sth = math.sin(th_ext)
     dth = th_hist - th_ext  # θ^{k+1} − θ* = dth + Ω / a0
@@ -92,8 +98,8 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         w2 = SW[1, 0, k - s2] if 0 <= k - s2 < 4 else 0.0
         w3 = SW[2, 0, k - s3n] if 0 <= k - s3n < 5 else 0.0
         wt = (w2 - al * w3) * s3
-        q = _put(F, S, kl, rows, cols, q, mode, 2, 5 + 3 * k, -cth * wt)
-        q = _put(F, S, kl, rows, cols, q, mode, 2, 6 + 3 * k, -sth * wt)
+        q = _put(F, S, kl, rows, cols, q, mode, 2, OY + 3 * k, -cth * wt)
+        q = _put(F, S, kl, rows, cols, q, mode, 2, OZ + 3 * k, -sth * wt)
     b[2] = 0.0
     # ---- rows 3, 4: force-free, eq. num_force_free, times h^3 --------------------------------------
     # -D3 r + T r_s - drag U = 0 with T r_s ≈ T^{k+1} t* + T^k D1 r^{k+1} − T^k t*
@@ -104,12 +110,12 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         w1 = SW[0, 0, k - s1] if 0 <= k - s1 < 3 else 0.0
         w3 = SW[2, 0, k - s3n] if 0 <= k - s3n < 5 else 0.0
         wf = (-w3 + T0 * w1) * s3
-        q = _put(F, S, kl, rows, cols, q, mode, 3, 5 + 3 * k, wf)
-        q = _put(F, S, kl, rows, cols, q, mode, 4, 6 + 3 * k, wf)
+        q = _put(F, S, kl, rows, cols, q, mode, 3, OY + 3 * k, wf)
+        q = _put(F, S, kl, rows, cols, q, mode, 4, OZ + 3 * k, wf)
     q = _put(F, S, kl, rows, cols, q, mode, 3, 0, drag)
     q = _put(F, S, kl, rows, cols, q, mode, 4, 1, drag)
-    q = _put(F, S, kl, rows, cols, q, mode, 3, 7, ty * s3)
-    q = _put(F, S, kl, rows, cols, q, mode, 4, 7, tz * s3)
+    q = _put(F, S, kl, rows, cols, q, mode, 3, OT, ty * s3)
+    q = _put(F, S, kl, rows, cols, q, mode, 4, OT, tz * s3)
     b[3] = T0 * ty * s3
     b[4] = T0 * tz * s3
     # ---- node 0: base position (eq. num_bc_s0_1) and the tension flux condition -------------------
@@ -117,34 +123,34 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
     for k in range(3):
         w1 = SW[0, 0, k - s1]
         wpos = -al * w1 * sb + (sb if k == 0 else 0.0)
-        q = _put(F, S, kl, rows, cols, q, mode, 5, 5 + 3 * k, wpos)
-        q = _put(F, S, kl, rows, cols, q, mode, 6, 6 + 3 * k, wpos)
-    q = _put(F, S, kl, rows, cols, q, mode, 5, 0, -sb / a0)
-    q = _put(F, S, kl, rows, cols, q, mode, 6, 1, -sb / a0)
-    b[5] = xp_hist[0] * sb
-    b[6] = xp_hist[1] * sb
+        q = _put(F, S, kl, rows, cols, q, mode, OY, OY + 3 * k, wpos)
+        q = _put(F, S, kl, rows, cols, q, mode, OZ, OZ + 3 * k, wpos)
+    q = _put(F, S, kl, rows, cols, q, mode, OY, 0, -sb / a0)
+    q = _put(F, S, kl, rows, cols, q, mode, OZ, 1, -sb / a0)
+    b[OY] = xp_hist[0] * sb
+    b[OZ] = xp_hist[1] * sb
     # h [D1 T + μ̄/(2c) t*·U] = −3 h r_ss*·r_sss*  (2c T_s + 6c r_ss·r_sss = −μ̄ r_s·r_t, r_s·r_t = r_s·U)
     ssy, ssz = _stencil(r_ext, SS, SW, 1, 0)
     s3y, s3z = _stencil(r_ext, SS, SW, 2, 0)
     for k in range(3):
-        q = _put(F, S, kl, rows, cols, q, mode, 7, 7 + 3 * k, SW[0, 0, k - s1] * h)
-    q = _put(F, S, kl, rows, cols, q, mode, 7, 0, h * mu * ty / (2.0 * c))
-    q = _put(F, S, kl, rows, cols, q, mode, 7, 1, h * mu * tz / (2.0 * c))
-    b[7] = -3.0 * h * (ssy * s3y + ssz * s3z)
+        q = _put(F, S, kl, rows, cols, q, mode, OT, OT + 3 * k, SW[0, 0, k - s1] * h)
+    q = _put(F, S, kl, rows, cols, q, mode, OT, 0, h * mu * ty / (2.0 * c))
+    q = _put(F, S, kl, rows, cols, q, mode, OT, 1, h * mu * tz / (2.0 * c))
+    b[OT] = -3.0 * h * (ssy * s3y + ssz * s3z)
     # ---- node 1: base tangent (eq. num_fix_tangent) ------------------------------------------------
     # D1 r_0 − (Ω/a0)(cos θ*, sin θ*) = (sin θ* + cos θ* dth, −cos θ* + sin θ* dth)   (times h)
     for k in range(3):
         w1 = SW[0, 0, k - s1] * h
-        q = _put(F, S, kl, rows, cols, q, mode, 8, 5 + 3 * k, w1)
-        q = _put(F, S, kl, rows, cols, q, mode, 9, 6 + 3 * k, w1)
-    q = _put(F, S, kl, rows, cols, q, mode, 8, 2, -cth * h / a0)
-    q = _put(F, S, kl, rows, cols, q, mode, 9, 2, -sth * h / a0)
-    b[8] = (sth + cth * dth) * h
-    b[9] = (-cth + sth * dth) * h
+        q = _put(F, S, kl, rows, cols, q, mode, OY + 3, OY + 3 * k, w1)
+        q = _put(F, S, kl, rows, cols, q, mode, OZ + 3, OZ + 3 * k, w1)
+    q = _put(F, S, kl, rows, cols, q, mode, OY + 3, 2, -cth * h / a0)
+    q = _put(F, S, kl, rows, cols, q, mode, OZ + 3, 2, -sth * h / a0)
+    b[OY + 3] = (sth + cth * dth) * h
+    b[OZ + 3] = (-cth + sth * dth) * h
     # ---- eq. fila_T at nodes 1..N-2, times h^2 / (2|c|) ----------------------------------------------
     # 2c T_ss − c|r_ss*|² T − 2μ̄β_p t*·D1 r = −7c r_ss*·r_ssss* − 6c|r_sss*|² − μ̄β_p (1 + |t*|²)
     for j in range(1, n - 1):
-        row = 7 + 3 * j
+        row = OT + 3 * j
         ty, tz = _stencil(r_ext, SS, SW, 0, j)
         ssy, ssz = _stencil(r_ext, SS, SW, 1, j)
         s3y, s3z = _stencil(r_ext, SS, SW, 2, j)
@@ -154,14 +160,14 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
             w = SW[1, j, k]
             if w != 0.0 or mode == 0:
                 dg = -c * (ssy * ssy + ssz * ssz) if sT + k == j else 0.0
-                q = _put(F, S, kl, rows, cols, q, mode, row, 7 + 3 * (sT + k), (2.0 * c * w + dg) * st)
+                q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * (sT + k), (2.0 * c * w + dg) * st)
         sr = SS[0, j]
         pb = -2.0 * mu * beta
         for k in range(3):
             w = SW[0, j, k]
             if w != 0.0 or mode == 0:
-                q = _put(F, S, kl, rows, cols, q, mode, row, 5 + 3 * (sr + k), pb * ty * w * st)
-                q = _put(F, S, kl, rows, cols, q, mode, row, 6 + 3 * (sr + k), pb * tz * w * st)
+                q = _put(F, S, kl, rows, cols, q, mode, row, OY + 3 * (sr + k), pb * ty * w * st)
+                q = _put(F, S, kl, rows, cols, q, mode, row, OZ + 3 * (sr + k), pb * tz * w * st)
         rhs = (-7.0 * c * (ssy * s4y + ssz * s4z) - 6.0 * c * (s3y * s3y + s3z * s3z)
                - mu * beta * (1.0 + ty * ty + tz * tz))
         b[row] = rhs * st
@@ -169,7 +175,7 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
     # μ̄ a0 r + 2c t* D1T + 2c T_s^k D1 r + c r_ss* T + c T^k D2 r − c (I + t* t*) D4 r
     #     = μ̄ a0 r̃ + 2c T_s^k t* + c T^k r_ss*
     for j in range(2, n - 2):
-        row = 5 + 3 * j
+        row = OY + 3 * j
         ty, tz = _stencil(r_ext, SS, SW, 0, j)
         ssy, ssz = _stencil(r_ext, SS, SW, 1, j)
         Tk = T_old[j]
@@ -182,7 +188,7 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         for k in range(6):
             w = SW[3, j, k]
             if w != 0.0 or mode == 0:
-                cy = 5 + 3 * (s4 + k)
+                cy = OY + 3 * (s4 + k)
                 q = _put(F, S, kl, rows, cols, q, mode, row, cy, -c * w * pyy * sc)
                 q = _put(F, S, kl, rows, cols, q, mode, row, cy + 1, -c * w * pyz * sc)
                 q = _put(F, S, kl, rows, cols, q, mode, row + 1, cy, -c * w * pyz * sc)
@@ -195,35 +201,35 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
             w1 = SW[0, j, node - s1j]
             w2 = SW[1, j, node - s2j]
             v = 2.0 * c * Tsk * w1 + c * Tk * w2 + (mu * a0 if node == j else 0.0)
-            q = _put(F, S, kl, rows, cols, q, mode, row, 5 + 3 * node, v * sc)
-            q = _put(F, S, kl, rows, cols, q, mode, row + 1, 6 + 3 * node, v * sc)
+            q = _put(F, S, kl, rows, cols, q, mode, row, OY + 3 * node, v * sc)
+            q = _put(F, S, kl, rows, cols, q, mode, row + 1, OZ + 3 * node, v * sc)
             # 2c t* D1 T
-            q = _put(F, S, kl, rows, cols, q, mode, row, 7 + 3 * node, 2.0 * c * ty * w1 * sc)
-            q = _put(F, S, kl, rows, cols, q, mode, row + 1, 7 + 3 * node, 2.0 * c * tz * w1 * sc)
+            q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * node, 2.0 * c * ty * w1 * sc)
+            q = _put(F, S, kl, rows, cols, q, mode, row + 1, OT + 3 * node, 2.0 * c * tz * w1 * sc)
         # c r_ss* T (node j)
-        q = _put(F, S, kl, rows, cols, q, mode, row, 7 + 3 * j, c * ssy * sc)
-        q = _put(F, S, kl, rows, cols, q, mode, row + 1, 7 + 3 * j, c * ssz * sc)
+        q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * j, c * ssy * sc)
+        q = _put(F, S, kl, rows, cols, q, mode, row + 1, OT + 3 * j, c * ssz * sc)
         b[row] = (mu * a0 * r_hist[j, 0] + 2.0 * c * Tsk * ty + c * Tk * ssy) * sc
         b[row + 1] = (mu * a0 * r_hist[j, 1] + 2.0 * c * Tsk * tz + c * Tk * ssz) * sc
     # ---- free end, eq. BC_s1_r: D3 r = 0 at node N-2's rows, D2 r = 0 and T = 0 at node N-1's ------
-    rd3 = 5 + 3 * (n - 2)
-    rd2 = 5 + 3 * (n - 1)
+    rd3 = OY + 3 * (n - 2)
+    rd2 = OY + 3 * (n - 1)
     s3e = SS[2, n - 1]
     for k in range(5):
         w = SW[2, n - 1, k] * h**3
-        q = _put(F, S, kl, rows, cols, q, mode, rd3, 5 + 3 * (s3e + k), w)
-        q = _put(F, S, kl, rows, cols, q, mode, rd3 + 1, 6 + 3 * (s3e + k), w)
+        q = _put(F, S, kl, rows, cols, q, mode, rd3, OY + 3 * (s3e + k), w)
+        q = _put(F, S, kl, rows, cols, q, mode, rd3 + 1, OZ + 3 * (s3e + k), w)
     s2e = SS[1, n - 1]
     for k in range(4):
         w = SW[1, n - 1, k] * h**2
-        q = _put(F, S, kl, rows, cols, q, mode, rd2, 5 + 3 * (s2e + k), w)
-        q = _put(F, S, kl, rows, cols, q, mode, rd2 + 1, 6 + 3 * (s2e + k), w)
-    q = _put(F, S, kl, rows, cols, q, mode, rd2 + 2, 7 + 3 * (n - 1), 1.0)
+        q = _put(F, S, kl, rows, cols, q, mode, rd2, OY + 3 * (s2e + k), w)
+        q = _put(F, S, kl, rows, cols, q, mode, rd2 + 1, OZ + 3 * (s2e + k), w)
+    q = _put(F, S, kl, rows, cols, q, mode, OT + 3 * (n - 1), OT + 3 * (n - 1), 1.0)
     b[rd3] = 0.0
     b[rd3 + 1] = 0.0
     b[rd2] = 0.0
     b[rd2 + 1] = 0.0
-    b[rd2 + 2] = 0.0
+    b[OT + 3 * (n - 1)] = 0.0
     return q
 
 
@@ -272,9 +278,9 @@ def bdf_step(r, r_prev, T_old, theta, theta_prev, P_Q, P_3, PQ_prev, P3_prev, x_
         out[i] = u[i]
     o_T = 5 + 2 * n
     for j in range(n):
-        out[5 + 2 * j] = u[5 + 3 * j]
-        out[6 + 2 * j] = u[6 + 3 * j]
-        out[o_T + j] = u[7 + 3 * j]
+        out[5 + 2 * j] = u[OY + 3 * j]
+        out[6 + 2 * j] = u[OZ + 3 * j]
+        out[o_T + j] = u[OT + 3 * j]
     o = o_T + n
     out[o] = xh[0] + u[0] / a0
     out[o + 1] = xh[1] + u[1] / a0

@@ -90,6 +90,31 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
                 F[di + 5] -= m * u5
                 b[i] -= m * bk
                 ext[i] = max(ext[i], e)
+        elif e - k <= 8 and k + 8 < n:
+            # wider bands (3 unknowns per node): the same with 8 entries
+            q = dk + k
+            u1 = F[q + 1]
+            u2 = F[q + 2]
+            u3 = F[q + 3]
+            u4 = F[q + 4]
+            u5 = F[q + 5]
+            u6 = F[q + 6]
+            u7 = F[q + 7]
+            u8 = F[q + 8]
+            for i in range(k + 1, lk + 1):
+                di = i * S + kl + k
+                m = F[di] * inv
+                F[di] = 0.0
+                F[di + 1] -= m * u1
+                F[di + 2] -= m * u2
+                F[di + 3] -= m * u3
+                F[di + 4] -= m * u4
+                F[di + 5] -= m * u5
+                F[di + 6] -= m * u6
+                F[di + 7] -= m * u7
+                F[di + 8] -= m * u8
+                b[i] -= m * bk
+                ext[i] = max(ext[i], e)
         else:
             for i in range(k + 1, lk + 1):
                 di = i * S + kl

@@ -36,7 +36,7 @@ _KERNELS = None
 _COMPILE_S: float | None = None
 _FAILED: str | None = None
 #: Pivoting threshold of the coupled solve: 1.0 is ordinary partial pivoting.
-PIVOT_TAU = 1.0
+PIVOT_TAU = 0.1
 
 
 def load_kernels():

@@ -38,7 +38,7 @@ from ..physics import filament as fil
 from ..physics import quincke
 from .fd import Grid
 
-__all__ = ["State", "PaperStepper", "ParticleStepper", "make_stepper", "N_PARTICLE"]
+__all__ = ["State", "PaperStepper", "ParticleStepper", "make_stepper", "N_PARTICLE", "BACKENDS"]
 
 #: Particle unknowns ahead of the filament in the coupled solve: U_y, U_z, Ω, P_Q, P_3.
 N_PARTICLE = 5
@@ -407,10 +407,47 @@ class PaperStepper:
 
 
 
-def make_stepper(params: Params, numerics: Numerics):
-    """The stepper for a parameter set: the lone sphere when ``params.filament`` is False."""
+#: Implementations of the filament schemes: ``"numba"`` — compiled kernels (the default, with a
+#: one-time warning and the NumPy reference instead when numba is unavailable); ``"numpy"`` — the
+#: straightforward NumPy/SciPy :class:`PaperStepper` (``scheme="paper"`` only).
+BACKENDS = ("numba", "numpy")
+
+
+def make_stepper(params: Params, numerics: Numerics, backend: str | None = None):
+    """The stepper for a parameter set: the lone sphere when ``params.filament`` is False, else the
+    filament scheme ``numerics.scheme``.
+
+    ``scheme="paper"``: :class:`~.fast.FastPaperStepper` (compiled, ~20× faster) with ``backend``
+    ``"numba"`` or None, the reference :class:`PaperStepper` with ``"numpy"``; both give the same
+    trajectory to round-off. If the compiled kernels cannot be used (numba missing, compilation
+    failed) the reference is used, with a one-time warning on the ``elastoquincke.numerics`` logger.
+    ``scheme="bdf2"``: :class:`~.bdf2.BDF2Stepper` (compiled; plain Python without numba).
+    """
+    if backend is not None and backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)} or None, got {backend!r}")
     if not params.filament:
         return ParticleStepper(params, numerics)
     if numerics.scheme == "paper":
+        if backend == "numpy":
+            return PaperStepper(params, numerics)
+        from . import fast
+
+        if fast.load_kernels() is not None:
+            try:
+                return fast.FastPaperStepper(params, numerics)
+            except Exception as exc:  # set-up failure for this grid: keep running, say why once
+                from ._jit import warn_once
+
+                warn_once(
+                    "fast-setup",
+                    f"elastoquincke: the compiled paper stepper could not be set up ({type(exc).__name__}: "
+                    f"{exc}); using the NumPy/SciPy reference stepper.",
+                )
         return PaperStepper(params, numerics)
+    if numerics.scheme == "bdf2":
+        if backend == "numpy":
+            raise ValueError("scheme 'bdf2' has no NumPy implementation; use backend='numba' (or None)")
+        from .bdf2 import BDF2Stepper
+
+        return BDF2Stepper(params, numerics)
     raise ValueError(f"unknown scheme {numerics.scheme!r}")  # guarded by Numerics validation

@@ -418,3 +418,46 @@ class CorotatingDAE(BaseDAE):
             "omega": q[self.index["omega"]],
             "tension": q[self.i_T].copy(),
         }
+
+
+class ParticleDAE:
+    """The lone Quincke sphere (``Params(filament=False)``, Appendix C / §4.1): ``q = (θ, P_Q, P_3, Ω)``
+    with θ̇ = Ω, eqs. non-PQ, non-P3 and the torque balance 0 = −η̄Ω + Ē(P_Q cos θ − P_3 sin θ)
+    (eq. non-theta without the filament) — the semi-discrete system of :class:`ParticleStepper`."""
+
+    mid_names = ("theta", "P_Q", "P_3", "omega")
+
+    def __init__(self, params: Params, n: int | None = None):
+        self.params = params
+        self.n = 0
+        self.size = 4
+        self.index = {k: i for i, k in enumerate(self.mid_names)}
+
+    def residual(self, q, mu=None):
+        p = self.params
+        mu = p.mu if mu is None else mu
+        eta = p.alpha**3 * mu
+        th, PQ, P3, Om = q[0], q[1], q[2], q[3]
+        g = p.kappa**2 * eta * p.E
+        return np.stack([Om, -p.kappa * PQ - g * np.sin(th), -p.kappa * P3 - g * np.cos(th),
+                         -eta * Om + p.E * (np.cos(th) * PQ - np.sin(th) * P3)])
+
+    def mass_diagonal(self, mu=None):
+        return np.array([1.0, 1.0, 1.0, 0.0])
+
+    def jacobian(self, q, mu=None):
+        q = np.asarray(q, dtype=float)
+        J = np.empty((4, 4))
+        for k in range(4):
+            dq = np.zeros(4, dtype=complex)
+            dq[k] = 1j * COMPLEX_STEP
+            J[:, k] = np.imag(self.residual(q + dq, mu)) / COMPLEX_STEP
+        return sp.csc_matrix(J)
+
+    def equilibrium(self, theta: float = 0.0) -> np.ndarray:
+        a = -self.params.kappa * self.params.eta * self.params.E
+        return np.array([theta, a * math.sin(theta), a * math.cos(theta), 0.0])
+
+    def neutral_vectors(self, q: np.ndarray) -> np.ndarray:
+        """The rotation θ̂ → θ̂ + δ with the lab dipole fixed."""
+        return np.array([[1.0], [q[2]], [-q[1]], [0.0]])

@@ -40,7 +40,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ..params import ParameterError, Params
-from .dae import CorotatingDAE, LabDAE
+from .dae import CorotatingDAE, LabDAE, ParticleDAE
 
 __all__ = [
     "finite_spectrum",
@@ -142,10 +142,15 @@ def stationary_spectrum(params: Params, n: int = DEFAULT_N, theta_hat: float = 0
 
     ``frame="lab"`` linearises :class:`LabDAE` and removes the three neutral modes by eigenvector;
     ``frame="corotating"`` linearises :class:`CorotatingDAE` (no neutral modes: θ and x_p are not
-    unknowns there). Both give the same physical spectrum.
+    unknowns there). Both give the same physical spectrum. With ``Params(filament=False)`` the lone
+    sphere (:class:`ParticleDAE`: one neutral mode, then σ = κ(Ē²−1) and −κ exactly, eq. linear_qr
+    with Γ = 0).
     """
     t0 = time.perf_counter()
-    if frame == "lab":
+    if not params.filament:
+        dae = ParticleDAE(params)
+        q = dae.equilibrium(theta_hat)
+    elif frame == "lab":
         dae = LabDAE(params, n)
         q = dae.equilibrium(theta_hat)
     elif frame == "corotating":
@@ -158,11 +163,12 @@ def stationary_spectrum(params: Params, n: int = DEFAULT_N, theta_hat: float = 0
     vals, V = finite_spectrum(J, m, vectors=True)
     neutral = np.zeros(0, complex)
     align = float("nan")
-    if frame == "lab":
-        Q, _ = np.linalg.qr(dae.neutral_vectors(q))
+    if frame == "lab" or not params.filament:
+        N0 = dae.neutral_vectors(q)
+        Q, _ = np.linalg.qr(N0)
         Vn = V / np.linalg.norm(V, axis=0)
         cosines = np.linalg.norm(Q.T @ Vn, axis=0)
-        idx = np.argsort(-cosines)[:3]
+        idx = np.argsort(-cosines)[: N0.shape[1]]
         align = float(cosines[idx].min())
         neutral = vals[idx]
         keep = np.setdiff1d(np.arange(vals.size), idx)
@@ -235,6 +241,9 @@ def leading_eigenvalue(params: Params, n: int = DEFAULT_N, *, guess: complex | N
     mode; Newton tracking then refines it at ``n`` (a coarse-grid eigenvalue is within a few per cent,
     see the N-convergence table of docs/stability.md). The returned σ has σ_i ≥ 0.
     """
+    if not params.filament:
+        spec = stationary_spectrum(params, n)
+        return spec.sigma, spec.vector
     if guess is None:
         spec = stationary_spectrum(params, min(n, coarse_n))
         guess = spec.sigma

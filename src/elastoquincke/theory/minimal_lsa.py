@@ -5,8 +5,9 @@ Three independent routes to the complex growth rate σ = σ_r + iσ_i of the sta
 
 1. :func:`sigma_closed_form` — the closed form of eq. sigma_linker, **corrected**: as printed,
    σ± is too large by the factor 2μ̆ (see :func:`sigma_printed`). The printed numerator, denominator and
-   Σ are otherwise right: divided by 2μ̆ they reproduce the eigenvalues of routes 2 and 3 to round-off
-   for every (Ē, α, μ̆) tried (``tests/test_minimal_lsa.py``). Evidence: at (Ē, α) = (1.5, 0.3) the
+   Σ are otherwise right: divided by 2μ̆ they reproduce the eigenvalues of routes 2 and 3 for every
+   (Ē, α, μ̆) tried, to 1e-12–1e-9 relative (the closed form cancels large terms, Σ ~ 1e20 at
+   μ̆ = 5e4; ``tests/test_minimal_lsa.py``). Evidence: at (Ē, α) = (1.5, 0.3) the
    printed formula gives σ = −242.19 ± 538.19i at μ̆ = 1000 and 77.69 ± 1019.24i at μ̆ = 3000, whereas
    the 6×6 problem and the Jacobian give −0.121093 ± 0.269093i and 0.0129476 ± 0.169874i — ratios
    2000.0 and 6000.0 = 2μ̆. The zero crossings (μ̆_cri0, μ̆_cri1) are unaffected by the factor.

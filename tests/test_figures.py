@@ -1,0 +1,120 @@
+"""Every paper figure in its fast version (CLI), and the reproduce page in headless Chromium.
+
+The fast versions (N = 21, runs of 4 time units, a few points each) check the whole pipeline — runs
+through the sweep cache, analysis, theory, drawing — in seconds; they are not the paper's numbers. All
+tests share one cache, so each run is computed once for the whole module.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from elastoquincke.cli import main
+from elastoquincke.figures._common import CAPTIONS, FIGURES
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.mark.parametrize("number", FIGURES)
+def test_figure_fast_writes_a_png(number, cache, tmp_path):
+    r = CliRunner().invoke(
+        main,
+        [
+            "figure",
+            str(number),
+            "--fast",
+            "--cache",
+            str(cache),
+            "--out",
+            str(tmp_path),
+            "--no-progress",
+            "--json",
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    png = tmp_path / f"fig{number}.png"
+    data = png.read_bytes()
+    # a real, non-empty PNG image
+    assert data[:8] == PNG_MAGIC and len(data) > 5000
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.width > 300 and im.height > 200
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    # the JSON names the file and says it is the fast version
+    assert info["figure"] == number and info["fast"] is True and Path(info["path"]).name == png.name
+    assert (tmp_path / f"fig{number}.json").exists()
+
+
+def test_figure_uses_the_cache_from_the_environment(cache, tmp_path, monkeypatch):
+    monkeypatch.setenv("ELASTOQUINCKE_CACHE", str(cache))
+    r = CliRunner().invoke(main, ["figure", "5", "--fast", "--out", str(tmp_path), "--no-progress"])
+    assert r.exit_code == 0, r.output
+    # the runs of Fig. 5 are in that cache already (test above): nothing new is computed
+    assert (cache / "store" / "points").is_dir()
+    assert (tmp_path / "fig5.png").exists()
+
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def test_reproduce_page_loads_in_headless_chromium(cache, tmp_path):
+    site = tmp_path / "site"
+    r = CliRunner().invoke(
+        main, ["reproduce", "--fast", "--cache", str(cache), "--out", str(site), "--no-progress"]
+    )
+    assert r.exit_code == 0, r.output
+    # one timing line per figure on stderr
+    for n in FIGURES:
+        assert re.search(rf"fig\s+{n}:\s+[\d.]+ s\s+ok", r.stderr), r.stderr
+    index = site / "index.html"
+    page = index.read_text()
+    # every figure is there, beside the paper's caption (quoted), and the table of quoted numbers
+    for n in FIGURES:
+        assert f'src="fig{n}.png"' in page and (site / f"fig{n}.png").exists()
+        assert CAPTIONS[n][:40].replace("&", "&amp;") in page
+    assert "≈ 6×10⁻³" in page and "∈ (600, 635)" in page and "≈ 2513" in page and "1.803" in page
+    chromium = _chromium()
+    if chromium is None:
+        pytest.skip("Chromium not found (install Debian's `chromium` package to run this check)")
+    profile = tmp_path / "chromium-profile"
+    cmd = [
+        chromium,
+        "--headless",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--disable-quic",
+        "--no-first-run",
+        "--disable-background-networking",
+        "--disable-component-update",
+        "--disable-sync",
+        f"--user-data-dir={profile}",
+        "--virtual-time-budget=10000",
+        "--dump-dom",
+        index.resolve().as_uri(),
+    ]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr[-2000:]
+    body = re.search(r"<body[^>]*>", res.stdout)
+    assert body, res.stdout[:2000]
+    # the page's own script ran after every image had loaded (or failed) and found none broken
+    assert 'data-images="ok"' in body.group(0), body.group(0)
+    assert f'data-images-total="{len(FIGURES)}"' in body.group(0)
+    assert f'data-images-loaded="{len(FIGURES)}"' in body.group(0)
