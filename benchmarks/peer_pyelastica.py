@@ -58,13 +58,15 @@ def amplitude_error(t, F) -> tuple[float, float]:
 
 
 def run_elastoquincke(n: int, dt: float) -> dict:
+    c0 = time.process_time()
     ds = run_prescribed(CASE.delta, CASE.amplitude, CASE.sigma_i, CASE.mu, n=n, dt=dt, t_end=T_END,
                         eps=CASE.eps, save_every=SAMPLE)
+    cpu = time.process_time() - c0
     if ds.attrs["status"] != "completed":
         raise RuntimeError(ds.attrs["message"])
     err, ph = amplitude_error(ds["t"].values, ds["F_z"].values)
     return {"code": "elastoquincke", "settings": f"N={n}, dt={dt:g}", "amp_err_%": 100 * err,
-            "phase_err_deg": ph, "wall_s": float(ds.attrs["wall_time_s"])}
+            "phase_err_deg": ph, "wall_s": float(ds.attrs["wall_time_s"]), "cpu_s": cpu}
 
 
 def run_pyelastica(n_elem: int, dt: float | None = None, *, tau_m: float = 0.05, radius: float = 0.02,
@@ -145,20 +147,20 @@ def run_pyelastica(n_elem: int, dt: float | None = None, *, tau_m: float = 0.05,
     every = max(1, int(round(SAMPLE / dt)))
     ts, Fs = [0.0], [0.0]
     t = np.float64(0.0)
-    w0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     for k in range(n_steps):
         t = stepper.step(sim, t, dt)
         if (k + 1) % every == 0:
             ts.append(float(t))
             Fs.append(base_force_z())
-    wall = time.perf_counter() - w0
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
     if not np.all(np.isfinite(Fs)):
         raise RuntimeError(f"PyElastica run n_elem={n_elem}, dt={dt:g} blew up")
     if t_end < FIT[1]:  # warm-up call
         return {"wall_s": wall}
     err, ph = amplitude_error(np.array(ts), np.array(Fs))
     return {"code": "PyElastica", "settings": f"n_elem={n_elem}, dt={dt:.3g}, tau_m={tau_m:g}, r={radius:g}",
-            "amp_err_%": 100 * err, "phase_err_deg": ph, "wall_s": wall,
+            "amp_err_%": 100 * err, "phase_err_deg": ph, "wall_s": wall, "cpu_s": cpu,
             "max_stretch": float(np.max(np.abs(rod.dilatation - 1.0)))}
 
 
@@ -183,8 +185,8 @@ def main() -> None:
     theirs = [40, 80] + ([160] if args.more else [])
     for ne in theirs:
         rows.append(run_pyelastica(ne))
-    cols = ["code", "settings", "amp_err_%", "phase_err_deg", "wall_s"]
-    fmt = {"amp_err_%": "{:+.3f}", "phase_err_deg": "{:+.3f}", "wall_s": "{:.1f}"}
+    cols = ["code", "settings", "amp_err_%", "phase_err_deg", "wall_s", "cpu_s"]
+    fmt = {"amp_err_%": "{:+.3f}", "phase_err_deg": "{:+.3f}", "wall_s": "{:.1f}", "cpu_s": "{:.1f}"}
     cells = [[fmt.get(c, "{}").format(r[c]) for c in cols] + ["yes" if abs(r["amp_err_%"]) <= 100 * TARGET
                                                               else "no"] for r in rows]
     head = cols + ["meets target"]
@@ -201,7 +203,7 @@ def main() -> None:
     if a and b:
         print(f"\nwall-time ratio PyElastica / elastoquincke at the {100 * TARGET:g} % target: "
               f"{b['wall_s'] / a['wall_s']:.2f} ({b['settings']}: {b['wall_s']:.1f} s vs "
-              f"{a['settings']}: {a['wall_s']:.1f} s)")
+              f"{a['settings']}: {a['wall_s']:.1f} s); CPU-time ratio {b['cpu_s'] / a['cpu_s']:.2f}")
     else:
         print("\nno wall-time ratio: a code did not reach the target at the settings run")
 

@@ -67,9 +67,9 @@ def test_wall_time_limit_interrupts_and_resumes(tmp_path):
 
 def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
     f = tmp_path / "killed.nc"
-    nm = NM.replace(t_end=200.0)
+    nm = NM.replace(t_end=2000.0)  # long enough that the compiled stepper is still running at 6 s
     cmd = [sys.executable, "-m", "elastoquincke.cli", "run", "--E", "1.5", "--mu", "1000", "--alpha",
-           "0.3", "--n", "31", "--t-end", "200", "--eps-P", "0.05", "--shape-every", "0.5",
+           "0.3", "--n", "31", "--t-end", "2000", "--eps-P", "0.05", "--shape-every", "0.5",
            "--out", str(f), "--no-progress", "--checkpoint-every", "0.2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

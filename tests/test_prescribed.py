@@ -109,7 +109,7 @@ def test_harmonic_fit_recovers_signal():
         ({"mu": -1.0}, "mu"),
         ({"n": 5}, "n"),
         ({"dt": 0.0}, "dt"),
-        ({"dt": 5.0}, "dt"),  # > period/8
+        ({"dt": 5.0, "t_end": 100.0}, "resolve the forcing period"),  # > period/8 = 3.93
         ({"t_end": -1.0}, "t_end"),
         ({"eps": 0.9}, "eps"),
     ],

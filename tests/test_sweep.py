@@ -146,6 +146,10 @@ def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
         "--no-progress",
         "--out",
         str(out),
+        # stream every run to DIR/partial with checkpoints (by default only long runs do), so that the
+        # point being computed when the driver dies continues from its checkpoint after the restart
+        "--stream-min-steps",
+        "0",
     ]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
@@ -188,7 +192,8 @@ def test_cli_sweep_survives_sigkill_and_computes_each_point_once(tmp_path):
     ids = {r["key"]: r["run_id"] for r in _log(out)}
     for k in keys:
         assert store.read_row(k)["run_id"] == ids[k]
-    assert not list((out / "partial").glob("*.nc"))  # no unfinished run left behind
+    # no unfinished run left behind (neither merged files nor part directories)
+    assert not list((out / "partial").glob("*.nc")) and not list((out / "partial").glob("*.parts"))
 
 
 # ---- where points run -----------------------------------------------------------------------------------
@@ -297,3 +302,24 @@ def test_point_file_keeps_a_decimated_series_and_the_summary(tmp_path):
     assert ds.attrs["summary"]["status"] == "completed"  # the whole summary is stored with the point
     assert not (out / "runs" / f"{key}.nc").exists()  # --no-keep-runs is the default
     assert math.isclose(ds.attrs["mu"], 2000.0)
+
+
+def test_an_interrupted_point_continues_from_its_checkpoint(tmp_path):
+    from elastoquincke.simulation import simulate
+    from elastoquincke.sweep import run_points
+
+    p = Point.from_values({"E": 1.5, "mu": 2000.0, **TINY, "t_end": 3.0})
+    store = Store(tmp_path / "sw").ensure()
+    # a run cut short after its first checkpoint, as a killed worker leaves it in partial/
+    cut = simulate(
+        p.params, p.numerics, out=store.partial_path(p.key), stop_wall_time=0.0, checkpoint_every=0.0
+    )
+    assert cut.status == "interrupted" and cut.dataset["t"].values[-1] < 3.0
+    rows = run_points([p], store, workers=1, keep_runs=True, stream_min_steps=0)
+    assert rows[p.key]["status"] == "completed"
+    whole = simulate(p.params, p.numerics)
+    kept = store.open_run(p.key)
+    # continued from the checkpoint, the run is the uninterrupted one sample for sample (resume is exact)
+    np.testing.assert_array_equal(kept["t"].values, whole.dataset["t"].values)
+    np.testing.assert_array_equal(kept["omega"].values, whole.dataset["omega"].values)
+    assert not list((store.partial_dir).glob("*.parts"))  # and its partial files are gone

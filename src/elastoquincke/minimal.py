@@ -800,7 +800,9 @@ def plot_diagram(
         Patch(color="tab:blue", alpha=0.25, label="wiggling"),
         Patch(color="tab:red", alpha=0.25, label="steady spinning"),
     ]
-    ax.legend(handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False)
+    ax.legend(
+        handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False
+    )
     ax.set_xlabel(r"$\breve\mu$")
     ax.set_ylabel(r"$\bar\Omega^{mag}$, $\bar\Omega_1^{mag}$")
     ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)
@@ -811,8 +813,17 @@ def plot_diagram(
     return ax
 
 
-def plot_figure16(E: float, alpha: float, points: list[dict[str, Any]], path, *, mus_lsa=None,
-                  n_sim: int = 9, mu_cri2: float | None = None, **kw) -> None:
+def plot_figure16(
+    E: float,
+    alpha: float,
+    points: list[dict[str, Any]],
+    path,
+    *,
+    mus_lsa=None,
+    n_sim: int = 9,
+    mu_cri2: float | None = None,
+    **kw,
+) -> None:
     """Both panels of Fig. 16: (a) :func:`plot_diagram`, (b) :func:`plot_dispersion`."""
     import matplotlib
 

@@ -124,6 +124,10 @@ TABLE_COLUMNS: tuple[str, ...] = AXIS_NAMES + ("model",) + SUMMARY_COLUMNS + STA
 DEFAULT_SERIES_SAMPLES = 4000
 #: Variables kept (decimated) in a point file when the run has them.
 SERIES_VARIABLES = ("omega", "y_p", "z_p", "omega1", "theta1")
+#: Runs of at least this many time steps stream to ``partial/`` with checkpoints (a killed point
+#: continues from there); shorter ones run in memory, which saves the cost of the part files (about a
+#: second per run) and loses at most a short run when killed.
+STREAM_MIN_STEPS = 20_000
 #: Bump to invalidate every stored point (part of each key).
 STORE_VERSION = 1
 MANIFEST_FORMAT = "elastoquincke-sweep"
@@ -519,8 +523,11 @@ def _summarize(ds, model: str) -> dict[str, Any]:
     return dict(summarize(ds))
 
 
-def _run_full(point: Point, partial: Path):
-    """Simulate (or continue from the checkpoint of ``partial``) and return the Result."""
+def _run_full(point: Point, partial: Path, stream: bool = True):
+    """Simulate (or continue from the checkpoint of ``partial``) and return the Result.
+
+    With ``stream`` the run goes to ``partial`` with checkpoints (a kill loses at most a few seconds);
+    without it (short runs) it stays in memory, which is much cheaper than writing part files."""
     global _IN_SIMULATION
     from .simulation import resume, simulate
 
@@ -545,7 +552,7 @@ def _run_full(point: Point, partial: Path):
             _remove_partial(partial)
     _IN_SIMULATION = True
     try:
-        return simulate(point.params, point.numerics, out=partial)
+        return simulate(point.params, point.numerics, out=partial if stream else None)
     finally:
         _IN_SIMULATION = False
 
@@ -751,7 +758,7 @@ def _compute_locked(task: Mapping[str, Any], store: Store) -> dict[str, Any]:
         if model == "minimal":
             result = _run_minimal(point)
         else:
-            result = _run_full(point, partial)
+            result = _run_full(point, partial, bool(task.get("stream", True)))
         if result.status == "interrupted":
             if _STOP_REQUESTED:  # pragma: no cover - the driver is gone: leave the checkpoint, quit
                 os._exit(143)
@@ -776,16 +783,19 @@ def _compute_locked(task: Mapping[str, Any], store: Store) -> dict[str, Any]:
     wall = time.perf_counter() - t0
     has_run = False
     run_path = store.run_path(key)
-    if model == "minimal":
-        if keep_runs and ds is not None:
-            tmp = run_path.parent / f".{run_path.name}.{uuid.uuid4().hex[:8]}.tmp"
+    # the run file first: a point file never names a missing run
+    if keep_runs and model == "full" and partial.exists():
+        os.replace(partial, run_path)
+        has_run = True
+    elif keep_runs and ds is not None:  # a run kept in memory (minimal model, short runs)
+        tmp = run_path.parent / f".{run_path.name}.{uuid.uuid4().hex[:8]}.tmp"
+        try:
             ds.to_netcdf(tmp, engine="h5netcdf")
             os.replace(tmp, run_path)
             has_run = True
-    else:
-        if keep_runs and partial.exists():
-            os.replace(partial, run_path)  # the run file first: a point file never names a missing run
-            has_run = True
+        finally:
+            tmp.unlink(missing_ok=True)
+    if model == "full":
         _remove_partial(partial)
     row = record_point(
         store,
@@ -1019,8 +1029,17 @@ def _single_threaded_children():
 # --------------------------------------------------------------------------------------------------
 # driving a list of points
 # --------------------------------------------------------------------------------------------------
-def _task(point: Point, store: Store, *, keep_runs: bool, series_samples: int, recompute: bool) -> dict:
+def _task(
+    point: Point,
+    store: Store,
+    *,
+    keep_runs: bool,
+    series_samples: int,
+    recompute: bool,
+    stream_min_steps: int = 0,
+) -> dict:
     return {
+        "stream": point.numerics.n_steps >= stream_min_steps,
         "key": point.key,
         "values": point.values(),
         "model": point.model,
@@ -1055,13 +1074,15 @@ def run_points(
     desc: str = "sweep",
     on_row: Callable[[str, dict], None] | None = None,
     stats: RunStats | None = None,
+    stream_min_steps: int = STREAM_MIN_STEPS,
 ) -> dict[str, dict[str, Any]]:
     """Make sure every point has a finished file in ``store``; return ``{key: row}``.
 
     Finished points are read, missing ones computed (in parallel per ``runner`` / ``workers`` /
     ``scheduler``). With ``keep_runs`` a finished point whose full run was not kept is computed again.
     ``on_row(key, row)`` is called after each point. Ctrl-C raises ``KeyboardInterrupt`` after the
-    finished points are safe.
+    finished points are safe. Runs of at least ``stream_min_steps`` steps stream to ``partial/`` with
+    checkpoints (see :data:`STREAM_MIN_STEPS`).
     """
     store = store if isinstance(store, Store) else Store(store)
     store.ensure()
@@ -1087,7 +1108,14 @@ def run_points(
                 stats.failed += row["status"] == "failed"
                 continue
         todo.append(
-            _task(p, store, keep_runs=keep_runs, series_samples=series_samples, recompute=row is not None)
+            _task(
+                p,
+                store,
+                keep_runs=keep_runs,
+                series_samples=series_samples,
+                recompute=row is not None,
+                stream_min_steps=stream_min_steps,
+            )
         )
     if not todo:
         stats.wall_time_s += time.perf_counter() - t0
@@ -1389,6 +1417,7 @@ def run_sweep(
     retry_failed: bool = False,
     progress: bool = False,
     desc: str | None = None,
+    stream_min_steps: int = STREAM_MIN_STEPS,
 ) -> SweepResult:
     """Run the grid ``axes`` × ``base`` (or an explicit list of ``points``) into directory ``out``.
 
@@ -1440,6 +1469,7 @@ def run_sweep(
                         desc=desc or f"sweep {out_dir.name}",
                         on_row=on_row,
                         stats=stats,
+                        stream_min_steps=stream_min_steps,
                     )
                 )
             finally:  # also when interrupted: the table shows what is done and what is pending

@@ -259,8 +259,12 @@ def critical_cmd(E, alpha, eps, R, S, secondary, lo, hi, tol, t_end, initial, as
     default=None,
     help="draw the wiggling/spinning boundary here (default: half-way between the points)",
 )
-@click.option("--with-lsa", "with_lsa", is_flag=True,
-              help="whole Fig. 16: add panel (b), σ versus μ̆ with 9 simulation fits")
+@click.option(
+    "--with-lsa",
+    "with_lsa",
+    is_flag=True,
+    help="whole Fig. 16: add panel (b), σ versus μ̆ with 9 simulation fits",
+)
 @click.option("--progress/--no-progress", default=True, show_default=True, help="progress bar on stderr")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2, with_lsa, progress, as_json):
@@ -286,8 +290,16 @@ def diagram_cmd(E, alpha, eps, R, S, mu_spec, out, fast, workers, data, mu_cri2,
 
         diagram_dataset(E, alpha, points, **kw).to_netcdf(data, engine="h5netcdf")
     if as_json:
-        echo_json({"E": E, "alpha": alpha, "out": str(out), "wall_time": wall_total,
-                   "wall_time_simulations": wall, "points": points})
+        echo_json(
+            {
+                "E": E,
+                "alpha": alpha,
+                "out": str(out),
+                "wall_time": wall_total,
+                "wall_time_simulations": wall,
+                "points": points,
+            }
+        )
     else:
         echo_table(
             [

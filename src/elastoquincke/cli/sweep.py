@@ -162,6 +162,14 @@ def _runner(workers, scheduler, scheduler_file):
     help="samples of the decimated Ω(t) kept per point (default 4000)",
 )
 @click.option("--retry-failed", is_flag=True, help="compute failed points again")
+@click.option(
+    "--stream-min-steps",
+    "stream_min_steps",
+    type=int,
+    default=None,
+    hidden=True,
+    help="runs of at least this many steps are checkpointed to DIR/partial (default 20000)",
+)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
 def sweep(
     no_filament,
@@ -175,6 +183,7 @@ def sweep(
     keep_runs,
     series_samples,
     retry_failed,
+    stream_min_steps,
     as_json,
     **flags,
 ):
@@ -193,6 +202,8 @@ def sweep(
     if no_filament:
         base["filament"] = False
     kw = dict(retry_failed=retry_failed, progress=progress)
+    if stream_min_steps is not None:
+        kw["stream_min_steps"] = stream_min_steps
     if keep_runs is not None:
         kw["keep_runs"] = keep_runs
     if series_samples is not None:

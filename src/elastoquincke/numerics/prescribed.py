@@ -212,7 +212,8 @@ def _validate(delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_eve
     delta = _number("delta", delta, "arc radius |VJ| of the base")
     if abs(delta) > 10.0:
         raise ParameterError(
-            f"delta (arc radius |VJ| of the base, in filament lengths) must be within [-10, 10], got {delta:g}"
+            "delta (arc radius |VJ| of the base, in filament lengths) must be within [-10, 10], "
+            f"got {delta:g}"
         )
     amplitude = _number("amplitude", amplitude, "oscillation amplitude Theta of theta' (rad)")
     _check("amplitude", amplitude, "oscillation amplitude Theta of theta' (rad)", gt=0, le=1.5)
@@ -297,7 +298,8 @@ def run_prescribed(
     wall = time.perf_counter() - t0
     data = np.array(rows)
     vars_ = {
-        k: ("t", data[:, i], {"units": "1", "long_name": PRESCRIBED_VARIABLES[k]}) for i, k in enumerate(names)
+        k: ("t", data[:, i], {"units": "1", "long_name": PRESCRIBED_VARIABLES[k]})
+        for i, k in enumerate(names)
     }
     vars_["r"] = (("s", "component"), st.r, {"units": "1", "long_name": "final filament shape r(s)"})
     attrs = {

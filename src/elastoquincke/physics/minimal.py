@@ -21,7 +21,9 @@ Geometry and sign conventions (they reproduce every printed force/torque express
 The state is ``(θ, θ₁, P_Q, P_3)`` plus the particle centre ``(y_p, z_p)``. At each instant the four
 velocity equations (eq. non_model_vel) are *linear* in ``(Ω, Ω₁, U_y, U_z)``; :func:`velocity_system`
 builds the 4×4 matrix and right-hand side, :func:`velocities` solves it, and :func:`rhs` adds the
-dipole equations (eq. non_P_model) and ``dx_p/dt = U``.
+dipole equations (eq. non_P_model) and ``dx_p/dt = U``. Because Ω and Ω₁ depend on θ only through
+the electric torque Ē P_y (lab-frame dipole), θ is cyclic: :func:`reduced_rhs` is the autonomous
+3-d system for (θ₁, P_y, P_z), whose fixed points are the stationary and the steadily spinning states.
 
 Check of the printed equations. :func:`resistive_force_system` builds the same 4×4 system
 *independently*, straight from the dimensional model: local resistive-force theory (eq. local,

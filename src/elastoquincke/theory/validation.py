@@ -70,7 +70,7 @@ class Case:
     label: str = ""
 
     @classmethod
-    def table1(cls, k: int) -> "Case":
+    def table1(cls, k: int) -> Case:
         if k not in TABLE1:
             raise ParameterError(f"case must be one of 1..6 (Table 1), got {k!r}")
         return cls(*TABLE1[k], label=f"case {k}")
