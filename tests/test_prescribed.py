@@ -2,7 +2,7 @@
 
 Tolerances come from the measured convergence of case 1 (docs/theory.md, "Validation of the
 elastohydrodynamic model, Table 1"): with dt = 5e-3 the error of the simulated F_z amplitude against the
-full formula is 2.2 % (N=16), 1.28 % (21), 0.83 % (26), 0.21 % (51), 0.038 % (101), 0.01 % (201), i.e.
+full formula is 2.3 % (N=16), 1.3 % (21), 0.84 % (26), 0.21 % (51), 0.052 % (101), 0.011 % (201), i.e.
 O(h^2); the phase error is 0.27 deg at N=26, 0.075 deg at N=51.
 """
 

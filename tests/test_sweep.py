@@ -87,11 +87,12 @@ def test_decimation_keeps_extremes_and_ends():
 # ---- failures and restarts ---------------------------------------------------------------------------
 def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     out = tmp_path / "sw"
-    # beta_p*dt = 1 at dt = 1e-2: the filament collapses (simulator blow-up); dt = 5e-3 is fine
+    # with the paper's lagged-tension scheme, beta_p*dt = 1 at dt = 1e-2 collapses the filament (simulator
+    # blow-up, Appendix A: stable for beta_p*dt <~ 0.5); dt = 5e-3 is fine
     res = run_sweep(
         {"dt": [1e-2, 5e-3]},
         out,
-        base={"E": 1.5, "mu": 600.0, **{k: v for k, v in TINY.items() if k != "dt"}},
+        base={"E": 1.5, "mu": 600.0, "scheme": "paper", **{k: v for k, v in TINY.items() if k != "dt"}},
         workers=1,
     )
     tab = res.table.set_index("dt")
@@ -106,7 +107,7 @@ def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     again = run_sweep(
         {"dt": [1e-2, 5e-3]},
         out,
-        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0},
+        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0, "scheme": "paper"},
         workers=1,
     )
     assert again.computed == 0 and again.cached == 2
@@ -115,7 +116,7 @@ def test_failed_point_is_recorded_and_the_sweep_goes_on(tmp_path):
     retry = run_sweep(
         {"dt": [1e-2, 5e-3]},
         out,
-        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0},
+        base={"E": 1.5, "mu": 600.0, "alpha": 0.3, "n": 21, "t_end": 2.0, "scheme": "paper"},
         workers=1,
         retry_failed=True,
     )
@@ -217,6 +218,8 @@ def test_dask_localcluster_gives_the_same_table_as_the_local_pool(tmp_path):
         "5e-3,1e-2",
         "--t-end",
         "2",
+        "--scheme",
+        "paper",  # dt = 1e-2 blows up with the paper's scheme: failed points must match too
     ]
     runner = CliRunner()
     local = runner.invoke(

@@ -234,7 +234,7 @@ class Numerics:
     shape_every: float = 0.5
     eps_P: float = 1e-3
     theta0: float = 0.0
-    scheme: str = "paper"
+    scheme: str = "bdf2"
     max_inextensibility_error: float = 0.05
 
     def __post_init__(self) -> None:

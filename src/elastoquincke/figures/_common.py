@@ -54,14 +54,14 @@ _FULL = {
     "sweep": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0),
     "sweep8": dict(n=201, dt=5e-3, t_end=3000.0, save_every=0.1, shape_every=10.0),
     "growth": dict(n=201, dt=5e-3, t_end=1000.0, save_every=0.05, shape_every=10.0),
-    "minimal": dict(t_end=8000.0, save_every=0.1),
+    "minimal": dict(t_end=8000.0, save_every=0.125),
 }
 _FAST = {
     "single": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
     "sweep": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
     "sweep8": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
     "growth": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
-    "minimal": dict(t_end=80.0, save_every=0.1),
+    "minimal": dict(t_end=80.0, save_every=0.125),
 }
 
 
@@ -264,6 +264,16 @@ def finish(fig, out_dir: str | Path, number: int, *, fast: bool, notes: Sequence
     fig.savefig(path, dpi=90 if fast else 130)
     plt.close(fig)
     return path
+
+
+def log_x(ax) -> None:
+    """A logarithmic x axis labelled 100, 200, 500, 1000, … (no crowded minor labels)."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    ax.set_xscale("log")
+    ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def finite(x) -> np.ndarray:

@@ -50,6 +50,7 @@ def make(out_dir, ctx) -> FigureOutput:
         notes.append("exact stability (elastoquincke.stability) not installed: no crosses")
     if ctx.fast and exact is not None:
         notes.append("fast version: exact stability not drawn")
+    unresolved: list[str] = []
     for alpha in ALPHAS:
         Es = fields_for(alpha, 3 if ctx.fast else 5)
         lsa = np.array([lsa_critical_mu(E, alpha, "leading-order") for E in Es])
@@ -100,7 +101,7 @@ def make(out_dir, ctx) -> FigureOutput:
             )
             sims.append(th.value)
             if not th.bracket:
-                notes.append(f"alpha={alpha:g}, E={E:g}: {th.note}")
+                unresolved.append(f"(α={alpha:g}, Ē={E:g})")
         sims = np.array(sims)
         if np.isfinite(sims).any():
             ax.plot(
@@ -121,6 +122,12 @@ def make(out_dir, ctx) -> FigureOutput:
                     "; ".join(f"Ē={E:g}: {fmt(lsa[Es.index(E)])} / {fmt(s)}" for E, s in zip(sim_E, sims)),
                 )
             )
+    if unresolved:
+        notes.append(
+            f"no simulated mu_cri1 at {len(unresolved)} of the (alpha, E): the growth rate of the runs "
+            "did not change sign or could not be fitted (run longer or widen the grid): "
+            + ", ".join(unresolved)
+        )
     ax.set_yscale("log")
     ax.set_xlabel(r"$\bar E$")
     ax.set_ylabel(r"$\bar\mu_{cri1}$")

@@ -13,7 +13,7 @@ import numpy as np
 from ..params import Params
 from ..sweep import Point
 from ..thresholds import find_bracket, side_cri1, side_cri2
-from ._common import FigureOutput, Number, finish, fmt, fmt_bracket, new_figure, note_on, panel_label
+from ._common import FigureOutput, Number, finish, fmt, fmt_bracket, log_x, new_figure, note_on, panel_label
 from ._common import timed as _timed
 
 __all__ = ["make", "MUS"]
@@ -48,13 +48,15 @@ GROWTH_FACTORS = (0.8, 0.9, 0.95, 1.05, 1.1, 1.2)
 
 
 def _t_end(mu: float, ctx) -> float:
+    """Run length of a diagram point: ``minimal.recommended_t_end`` (full version), rounded up to a
+    whole number so that the output grid (a binary-exact ``save_every``) ends exactly at t_end."""
     nm = ctx.numerics("minimal")
     if ctx.fast:
         return nm["t_end"]
     try:
         from ..minimal import recommended_t_end
 
-        return float(recommended_t_end(Params(E=E, mu=mu, alpha=ALPHA)))
+        return float(math.ceil(recommended_t_end(Params(E=E, mu=mu, alpha=ALPHA))))
     except Exception:
         return nm["t_end"]
 
@@ -151,7 +153,7 @@ def make(out_dir, ctx) -> FigureOutput:
             ax_b.plot(fine, sig.real, "r-", label=r"$\sigma_r$ (LSA)")
             ax_b.plot(fine, np.abs(sig.imag), "r--", label=r"$\sigma_i$ (LSA)")
             ax_b.axhline(0, color="k", lw=0.5)
-        ax_b.set_xscale("log")
+        log_x(ax_b)
     else:
         note_on(ax_b, "no minimal-model LSA installed")
     if minimal is not None and lsa is not None and math.isfinite(c1):
@@ -160,10 +162,13 @@ def make(out_dir, ctx) -> FigureOutput:
         for m in gmus:
             s = lsa.leading_growth_rate(Params(E=E, mu=m, alpha=ALPHA))
             period = 2 * math.pi / s.imag if s.imag > 0 else 50.0
-            t_end = ctx.numerics("minimal")["t_end"] if ctx.fast else float(f"{30.0 / 0.7 + 25 * period:.4g}")
+            # 30/κ of dipole transient, then 25 periods of the linear mode; a whole number (see _t_end)
+            t_end = (
+                ctx.numerics("minimal")["t_end"] if ctx.fast else float(math.ceil(30.0 / 0.7 + 25 * period))
+            )
             gpts.append(
                 Point.from_values(
-                    {"E": E, "mu": m, "alpha": ALPHA, "t_end": t_end, "eps_P": 1e-6, "save_every": 0.05},
+                    {"E": E, "mu": m, "alpha": ALPHA, "t_end": t_end, "eps_P": 1e-6, "save_every": 0.0625},
                     model="minimal",
                 )
             )

@@ -20,6 +20,7 @@ from ._common import (
     finish,
     fmt,
     fmt_bracket,
+    log_x,
     lsa_critical_mu,
     mu_grid_around,
     new_figure,
@@ -90,7 +91,7 @@ def make(out_dir, ctx) -> FigureOutput:
                 )
             elif th.note:
                 notes.append(f"E={E:g} {th.name}: {th.note}")
-        ax.set_xscale("log")
+        log_x(ax)
         ax.set_xlabel(r"$\bar\mu$")
         ax.set_ylabel(r"$\bar\Omega^{mag}$")
         ax.set_title(rf"$\bar E$ = {E:g}, $\alpha$ = {ALPHA:g}", fontsize=9)

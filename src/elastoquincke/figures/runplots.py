@@ -100,7 +100,9 @@ def animate_run(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frames: 
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     if "r" not in ds:
-        raise ValueError("this run has no filament shapes (lone particle or minimal model): nothing to animate")
+        raise ValueError(
+            "this run has no filament shapes (lone particle or minimal model): nothing to animate"
+        )
     path = Path(path)
     ts = ds["t_shape"].values
     frames = np.arange(ts.size)

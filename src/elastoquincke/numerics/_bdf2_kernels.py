@@ -54,6 +54,18 @@ def _put(F, S, kl, rows, cols, q, mode, row, col, val):  # pragma: no cover - co
 
 
 @njit
+def _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, d, j, cy, cz):  # pragma: no cover - compiled
+    """Add cy·(D y)_j + cz·(D z)_j to a row, D the stencil of order d+1 (width d+3) at node j."""
+    s = SS[d, j]
+    for k in range(d + 3):
+        w = SW[d, j, k]
+        if w != 0.0 or mode == 0:
+            q = _put(F, S, kl, rows, cols, q, mode, row, OY + 3 * (s + k), cy * w)
+            q = _put(F, S, kl, rows, cols, q, mode, row, OZ + 3 * (s + k), cz * w)
+    return q
+
+
+@njit
 def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist, co, SS, SW, kl,
                mode, rows, cols, M, b):  # pragma: no cover - compiled
     """The coupled system of one BDF step (see :mod:`.bdf2` for the equations).
@@ -129,14 +141,17 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
     q = _put(F, S, kl, rows, cols, q, mode, OZ, 1, -sb / a0)
     b[OY] = xp_hist[0] * sb
     b[OZ] = xp_hist[1] * sb
-    # h [D1 T + μ̄/(2c) t*·U] = −3 h r_ss*·r_sss*  (2c T_s + 6c r_ss·r_sss = −μ̄ r_s·r_t, r_s·r_t = r_s·U)
+    # h [D1 T + μ̄/(2c) t*·U + 3 r_ss·r_sss] = 0  (2c T_s + 6c r_ss·r_sss = −μ̄ r_s·r_t, r_s·r_t = r_s·U)
     ssy, ssz = _stencil(r_ext, SS, SW, 1, 0)
     s3y, s3z = _stencil(r_ext, SS, SW, 2, 0)
     for k in range(3):
         q = _put(F, S, kl, rows, cols, q, mode, OT, OT + 3 * k, SW[0, 0, k - s1] * h)
     q = _put(F, S, kl, rows, cols, q, mode, OT, 0, h * mu * ty / (2.0 * c))
     q = _put(F, S, kl, rows, cols, q, mode, OT, 1, h * mu * tz / (2.0 * c))
-    b[OT] = -3.0 * h * (ssy * s3y + ssz * s3z)
+    # r_ss·r_sss ≈ r_ss*·r_sss + r_sss*·r_ss − r_ss*·r_sss* (Newton, as in the tension rows)
+    q = _put_r(F, S, kl, rows, cols, q, mode, OT, SS, SW, 2, 0, 3.0 * h * ssy, 3.0 * h * ssz)
+    q = _put_r(F, S, kl, rows, cols, q, mode, OT, SS, SW, 1, 0, 3.0 * h * s3y, 3.0 * h * s3z)
+    b[OT] = 3.0 * h * (ssy * s3y + ssz * s3z)
     # ---- node 1: base tangent (eq. num_fix_tangent) ------------------------------------------------
     # D1 r_0 − (Ω/a0)(cos θ*, sin θ*) = (sin θ* + cos θ* dth, −cos θ* + sin θ* dth)   (times h)
     for k in range(3):
@@ -148,28 +163,32 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
     b[OY + 3] = (sth + cth * dth) * h
     b[OZ + 3] = (-cth + sth * dth) * h
     # ---- eq. fila_T at nodes 1..N-2, times h^2 / (2|c|) ----------------------------------------------
-    # 2c T_ss − c|r_ss*|² T − 2μ̄β_p t*·D1 r = −7c r_ss*·r_ssss* − 6c|r_sss*|² − μ̄β_p (1 + |t*|²)
+    # 2c T_ss − c T|r_ss|² + 7c r_ss·r_ssss + 6c|r_sss|² + μ̄β_p (1 − |r_s|²) = 0 at k+1, every product
+    # linearised about (T^k, r*) (Newton): T|r_ss|² ≈ T|r_ss*|² + 2T^k r_ss*·(r_ss − r_ss*),
+    # r_ss·r_ssss ≈ r_ss*·r_ssss + r_ssss*·r_ss − r_ss*·r_ssss*, |r_sss|² ≈ 2r_sss*·r_sss − |r_sss*|²,
+    # |r_s|² ≈ 2t*·r_s − |t*|². (Taking these curvature terms explicitly at the extrapolated r* is
+    # unstable in strongly bent states.)
     for j in range(1, n - 1):
         row = OT + 3 * j
         ty, tz = _stencil(r_ext, SS, SW, 0, j)
         ssy, ssz = _stencil(r_ext, SS, SW, 1, j)
         s3y, s3z = _stencil(r_ext, SS, SW, 2, j)
         s4y, s4z = _stencil(r_ext, SS, SW, 3, j)
+        Tk = T_old[j]
         sT = SS[1, j]
         for k in range(4):
             w = SW[1, j, k]
             if w != 0.0 or mode == 0:
                 dg = -c * (ssy * ssy + ssz * ssz) if sT + k == j else 0.0
                 q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * (sT + k), (2.0 * c * w + dg) * st)
-        sr = SS[0, j]
         pb = -2.0 * mu * beta
-        for k in range(3):
-            w = SW[0, j, k]
-            if w != 0.0 or mode == 0:
-                q = _put(F, S, kl, rows, cols, q, mode, row, OY + 3 * (sr + k), pb * ty * w * st)
-                q = _put(F, S, kl, rows, cols, q, mode, row, OZ + 3 * (sr + k), pb * tz * w * st)
-        rhs = (-7.0 * c * (ssy * s4y + ssz * s4z) - 6.0 * c * (s3y * s3y + s3z * s3z)
-               - mu * beta * (1.0 + ty * ty + tz * tz))
+        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 0, j, pb * ty * st, pb * tz * st)
+        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 1, j, (7.0 * c * s4y - 2.0 * c * Tk * ssy) * st,
+                   (7.0 * c * s4z - 2.0 * c * Tk * ssz) * st)
+        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 2, j, 12.0 * c * s3y * st, 12.0 * c * s3z * st)
+        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 3, j, 7.0 * c * ssy * st, 7.0 * c * ssz * st)
+        rhs = (-2.0 * c * Tk * (ssy * ssy + ssz * ssz) + 7.0 * c * (ssy * s4y + ssz * s4z)
+               + 6.0 * c * (s3y * s3y + s3z * s3z) - mu * beta * (1.0 + ty * ty + tz * tz))
         b[row] = rhs * st
     # ---- eq. fila_pos at nodes 2..N-3, times h^4/|c| ---------------------------------------------
     # μ̄ a0 r + 2c t* D1T + 2c T_s^k D1 r + c r_ss* T + c T^k D2 r − c (I + t* t*) D4 r

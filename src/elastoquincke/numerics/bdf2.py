@@ -40,7 +40,7 @@ from ._jit import warn_once
 from .banded import pattern_extents
 from .fd import Grid
 from .fast import stencil_arrays
-from .stepper import N_PARTICLE, State, _tangent
+from .stepper import N_PARTICLE, PaperStepper, State, _tangent
 
 __all__ = ["BDF2Stepper"]
 
@@ -111,16 +111,8 @@ class BDF2Stepper:
         self._sl = (slice(N_PARTICLE, o_T), slice(o_T, o_x), slice(o_x, o_x + 2), o_x + 2,
                     slice(o_h, o_h + 2 * n + 4), o_h + 2 * n + 4)
 
-    def initial_state(self) -> State:
-        """Straight filament along −e_p, clamped at the sphere surface; dipole of eq. bp_perturb."""
-        p, nm = self.params, self.numerics
-        th = nm.theta0
-        pq, p3 = quincke.initial_dipole(p, th, nm.eps_P)
-        r = (p.alpha + self.grid.s)[:, None] * _tangent(th)[None, :]
-        return State(
-            t=0.0, step=0, theta=th, theta_prev=th, P_Q=pq, P_3=p3, r=r, tension=np.zeros(self.grid.n),
-            theta_check=th,
-        )
+    #: the paper's initial condition (straight filament, perturbed dipole of eq. bp_perturb)
+    initial_state = PaperStepper.initial_state
 
     def step(self, st: State) -> State:
         """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2."""

@@ -221,7 +221,8 @@ def _validate(delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_eve
     _check("sigma_i", sigma_i, "angular frequency of the base oscillation", gt=0)
     params = Params(E=0.0, mu=mu, alpha=1.0, eps=eps, beta_p=beta_p)
     save = dt if save_every is None else save_every
-    numerics = Numerics(n=n, dt=dt, t_end=t_end, save_every=save, shape_every=max(save, t_end))
+    numerics = Numerics(n=n, dt=dt, t_end=t_end, save_every=save, shape_every=max(save, t_end),
+                        scheme="paper")
     period = 2.0 * math.pi / sigma_i
     if numerics.dt > period / 8.0:
         raise ParameterError(
@@ -304,6 +305,7 @@ def run_prescribed(
     vars_["r"] = (("s", "component"), st.r, {"units": "1", "long_name": "final filament shape r(s)"})
     attrs = {
         "model": "prescribed",
+        "scheme": "paper (Appendix A, PrescribedBaseStepper)",
         "delta": delta,
         "amplitude": amplitude,
         "sigma_i": sigma_i,

@@ -105,7 +105,18 @@ class ReducedMap:
         return self.reduce(st, dt or self.dt0)
 
     def advance(self, z: np.ndarray, k: int, dt: float, record: bool = False):
-        """z after k steps of size dt (and, with ``record``, Ω after each step and the lab motion)."""
+        """z after k steps of size dt (and, with ``record``, Ω after each step and the lab motion).
+
+        A state the step cannot handle (a wild Newton iterate) gives NaNs instead of an exception, so
+        that the damped Newton iteration can back off."""
+        try:
+            return self._advance(z, k, dt, record)
+        except (ZeroDivisionError, FloatingPointError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+            if record:
+                raise
+            return np.full(self.size, np.nan)
+
+    def _advance(self, z, k, dt, record):
         stp = self.stepper(dt)
         st = self.lift(z, dt)
         om = np.empty(k) if record else None
@@ -121,10 +132,12 @@ class ReducedMap:
 
 # ---- generic Newton–GMRES ----------------------------------------------------------------------------
 def newton_gmres(H, y0: np.ndarray, *, tol: float = 1e-9, maxit: int = 12, fd_eps: float = 1e-7,
-                 gmres_rtol: float = 1e-4, krylov: int = 40, verbose: bool = False):
+                 gmres_rtol: float = 1e-4, krylov: int = 40, max_step: float = 1.0, verbose: bool = False):
     """Solve H(y) = 0 (y scaled to O(1)) by inexact Newton with FD Jacobian–vector products.
 
-    Returns (y, info) with ``info = {"iterations", "residual", "evaluations"}``.
+    Steps longer than ``max_step`` (scaled norm) are shortened; a step that raises ‖H‖ more than
+    twofold (or gives NaN) is halved up to six times. Returns (y, info) with
+    ``info = {"iterations", "residual", "evaluations"}``.
     """
     y = np.array(y0, dtype=float, copy=True)
     r = H(y)
@@ -148,6 +161,8 @@ def newton_gmres(H, y0: np.ndarray, *, tol: float = 1e-9, maxit: int = 12, fd_ep
         A = spla.LinearOperator((y.size, y.size), matvec=mv, dtype=float)
         dy, _ = spla.gmres(A, -r, rtol=gmres_rtol, restart=krylov, maxiter=2, atol=0.0)
         nev += counter[0]
+        if np.linalg.norm(dy) > max_step:
+            dy *= max_step / np.linalg.norm(dy)
         # damped update if the residual grows a lot
         lam = 1.0
         for _ in range(6):
