@@ -227,7 +227,8 @@ def simulate_minimal(
         )
     y0, start = _initial_state(params, initial, theta0, eps_P)
 
-    t_grid = save_every * np.arange(n_out)
+    # clip: save_every * k can exceed t_end by round-off (e.g. 801.3 with 0.05), which solve_ivp rejects
+    t_grid = np.minimum(save_every * np.arange(n_out), t_end)
     kwargs = dict(method=method, rtol=rtol, atol=atol, args=(params,), dense_output=dense)
     if max_step is not None:
         kwargs["max_step"] = max_step

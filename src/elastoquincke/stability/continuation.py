@@ -159,7 +159,7 @@ def continue_branch(
             if step < newton_tol:
                 return y, it
             if it >= 3 and (step > 0.5 * prev or step > 1.0):
-                if step < 1e-7:
+                if step < 1e-6:  # stagnation at the round-off floor (fine grids)
                     return y, it
                 return None, it
             prev = step

@@ -18,7 +18,10 @@ leading-order filament model.
 
 For speed, :func:`track` refines a known eigenpair with Newton's method on the bordered system
 ``[(J−σM)v = 0, wᴴv = 1]`` (sparse complex LU, quadratic convergence), and :func:`critical_mu`
-finds μ̄_cri1 (σ_r = 0) by a secant/Brent iteration along the tracked eigenvalue.
+finds μ̄_cri1 (σ_r = 0) by Brent's method along the tracked eigenvalue. Tracking uses the
+co-rotating formulation (:class:`CorotatingDAE`), whose spectrum is the physical one without the
+three zero eigenvalues (equality with the lab frame is a test), so a leading eigenvalue near 0 can
+never be confused with a neutral mode.
 
 Relation to the simulator. One step of the Appendix A scheme is, linearised, z^{k+1} = A_Δt z^k
 (:mod:`.stepmap`). For a DAE mode e^{σt} the backward-Euler part gives the amplification factor
@@ -227,9 +230,12 @@ def track(J: sp.spmatrix, m: np.ndarray, sigma: complex, v: np.ndarray | None = 
     return sig, v
 
 
-def _lab_system(params: Params, n: int, theta_hat: float = 0.0):
-    dae = LabDAE(params, n)
-    q = dae.equilibrium(theta_hat)
+def _reduced_system(params: Params, n: int):
+    """Jacobian and mass of the stationary state in the co-rotating frame: the same physical spectrum
+    as the lab frame without its three zero eigenvalues, so that tracking a leading eigenvalue close
+    to 0 can never slide onto a neutral mode."""
+    dae = CorotatingDAE(params, n)
+    q = dae.equilibrium()
     return dae.jacobian(q), dae.mass_diagonal()
 
 
@@ -245,12 +251,21 @@ def leading_eigenvalue(params: Params, n: int = DEFAULT_N, *, guess: complex | N
         spec = stationary_spectrum(params, n)
         return spec.sigma, spec.vector
     if guess is None:
-        spec = stationary_spectrum(params, min(n, coarse_n))
+        spec = stationary_spectrum(params, min(n, coarse_n), frame="corotating")
         guess = spec.sigma
         if n == spec.n:
             return spec.sigma, spec.vector
-    J, m = _lab_system(params, n)
-    sig, v = track(J, m, guess, vector)
+    J, m = _reduced_system(params, n)
+    try:
+        sig, v = track(J, m, guess, vector)
+    except RuntimeError:  # e.g. near a double (real/complex transition) eigenvalue: dense fallback
+        spec = stationary_spectrum(params, n, frame="corotating")
+        vals = spec.physical
+        i = int(np.argmin(np.abs(vals - guess)))
+        sig, v = complex(vals[i]), None
+        if abs(sig - guess) > 0.05 * max(abs(guess), 1e-2):
+            sig = spec.sigma
+        return (sig.conjugate() if sig.imag < 0 else sig), v
     if sig.imag < 0:
         sig, v = sig.conjugate(), v.conj()
     return sig, v
@@ -280,7 +295,7 @@ def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[f
     base = Params(E=E, mu=1.0, alpha=alpha, **kw)
 
     def coarse_sr(mu: float) -> float:
-        return stationary_spectrum(base.replace(mu=mu), coarse_n).sigma_r
+        return stationary_spectrum(base.replace(mu=mu), coarse_n, frame="corotating").sigma_r
 
     lo, hi = mu_range
     grid = np.geomspace(lo, hi, int(6 * math.log10(hi / lo)) + 1)
@@ -303,7 +318,8 @@ def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[f
             info.update(wall_s=time.perf_counter() - t0, mu_coarse=mu_c, n=n)
         return float(mu_star)
     state = {}
-    spec = stationary_spectrum(base.replace(mu=mu_c), coarse_n)
+    spec = stationary_spectrum(base.replace(mu=mu_c), coarse_n, frame="corotating")
+    v_size = CorotatingDAE(base, n).size
 
     def fine(mu: float) -> complex:
         # track from the nearest μ̄ already solved at this n (or from the coarse eigenvalue)
@@ -313,7 +329,7 @@ def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[f
         else:
             g, v = spec.sigma, None
         sig, vec = leading_eigenvalue(base.replace(mu=mu), n, guess=g, vector=v)
-        state[mu] = (sig, vec)
+        state[mu] = (sig, vec if vec is not None and vec.size == v_size else None)
         return sig
 
     a, b = mu_c * 0.95, mu_c * 1.05

@@ -161,6 +161,8 @@ def newton_gmres(H, y0: np.ndarray, *, tol: float = 1e-9, maxit: int = 12, fd_ep
         A = spla.LinearOperator((y.size, y.size), matvec=mv, dtype=float)
         dy, _ = spla.gmres(A, -r, rtol=gmres_rtol, restart=krylov, maxiter=2, atol=0.0)
         nev += counter[0]
+        if not np.all(np.isfinite(dy)):
+            raise RuntimeError("Newton-GMRES: the linearised period map gave non-finite values")
         if np.linalg.norm(dy) > max_step:
             dy *= max_step / np.linalg.norm(dy)
         # damped update if the residual grows a lot
@@ -204,7 +206,12 @@ class DiscreteSpinning:
         return bool(np.max(np.abs(self.lam)) < 1.0)
 
 
-def _dense_jac(f, z, scale, rel=1e-6):
+def _dense_jac(f, z, scale, rel=None):
+    """Fourth-order central differences; relative step min(1e-6, 4e-4/N²) as in
+    :func:`.stepmap.step_jacobian` (the step's nonlinearity sharpens like 1/h²)."""
+    if rel is None:
+        n = (z.size - 5) // 2
+        rel = min(1e-6, 4e-4 / n**2)
     J = np.empty((z.size, z.size))
     for k in range(z.size):
         h = rel * scale[k]
@@ -228,6 +235,9 @@ def discrete_spinning(params: Params, n: int, z0: np.ndarray, dt: float = 5e-3, 
         z = z + dz
         if np.linalg.norm(dz / rm.scale) < tol * (1 + np.linalg.norm(z / rm.scale)):
             break
+    else:
+        if np.linalg.norm(f(z) / rm.scale) > 1e-8:
+            raise RuntimeError("discrete spinning: Newton did not converge")
     J = _dense_jac(lambda x: rm.advance(x, 1, dt), z, rm.scale)
     lam = np.linalg.eigvals(J)
     lam = lam[np.argsort(-np.abs(lam))]
@@ -360,25 +370,31 @@ def floquet(orb: PeriodicOrbit, k: int = 6, fd_eps: float = 1e-7) -> np.ndarray:
 
 def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, max_steps: int = 30,
                     ds_max: float | None = None, period_max: float = 2000.0, tol: float = 1e-8,
-                    multipliers: int = 4, callback=None, verbose: bool = False) -> list[PeriodicOrbit]:
+                    multipliers: int = 4, callback=None, verbose: bool = False,
+                    previous: PeriodicOrbit | None = None, grow: float = 1.0) -> list[PeriodicOrbit]:
     """Continue a periodic orbit in μ̄ towards ``mu_stop``.
 
-    First step: natural parameter (μ̄ + dmu). Then pseudo-arclength in the scaled unknowns
+    First step: natural parameter (μ̄ + dmu), or a secant from ``previous`` (to resume). Then
+    pseudo-arclength in the scaled unknowns
     (z/scale, T/T_start, log μ̄/log-step) with a secant predictor, so that folds of cycles and the
     approach to a global bifurcation (T → ∞ at fixed μ̄) are followed. K is re-chosen (K = round(T/Δt₀))
-    at each point. Stops past ``mu_stop``, when T exceeds ``period_max``, or after ``max_steps``.
+    at each point; after a step that converged in ≤ 2 Newton iterations the next secant step is
+    ``grow`` times longer (``ds_max`` caps it). Stops past ``mu_stop``, when T exceeds ``period_max``, or after ``max_steps``.
     """
-    orbits = [start]
     p_scale = abs(math.log((start.params.mu + dmu) / start.params.mu))
     T_scale = start.period
     direction = 1.0 if mu_stop > start.params.mu else -1.0
-    # first step: natural parameter
-    mu1 = start.params.mu + direction * abs(dmu)
-    nxt = shoot(start.params.replace(mu=mu1), start.n, start.z, start.period, start.dt0, tol=tol,
-                multipliers=multipliers, verbose=verbose)
-    orbits.append(nxt)
-    if callback:
-        callback(nxt)
+    if previous is not None:  # resume: secant from (previous, start)
+        orbits = [previous, start]
+    else:  # first step: natural parameter
+        orbits = [start]
+        mu1 = start.params.mu + direction * abs(dmu)
+        nxt = shoot(start.params.replace(mu=mu1), start.n, start.z, start.period, start.dt0, tol=tol,
+                    multipliers=multipliers, verbose=verbose)
+        orbits.append(nxt)
+        if callback:
+            callback(nxt)
+    last_iterations = 3
     for _ in range(max_steps - 1):
         a, b = orbits[-2], orbits[-1]
         rm = ReducedMap(b.params, b.n, b.dt0)
@@ -389,6 +405,8 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
 
         ya, yb = vec(a), vec(b)
         d = yb - ya
+        if last_iterations <= 2:  # easy last step: lengthen the next one
+            d *= grow
         ds = np.linalg.norm(d)
         if ds_max is not None and ds > ds_max:
             d *= ds_max / ds
@@ -402,6 +420,8 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
         base_params = b.params
 
         def H(y, K=K, zr=zr, fr=fr, y_pred=y_pred, tau=tau, base_params=base_params):
+            if not np.all(np.isfinite(y)) or abs(y[-1] * p_scale) > 50:
+                return np.full(y.size, np.nan)
             z = y[:-2] * s
             T = y[-2] * T_scale
             mu = math.exp(y[-1] * p_scale)
@@ -416,6 +436,7 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
             # retry with half the step
             y_pred = yb + 0.5 * d
             y, info = newton_gmres(lambda yy: H(yy, y_pred=y_pred), y_pred, tol=tol, verbose=verbose)
+        last_iterations = info["iterations"]
         z, T, mu = y[:-2] * s, y[-2] * T_scale, math.exp(y[-1] * p_scale)
         p = base_params.replace(mu=mu)
         rmu = ReducedMap(p, b.n, b.dt0)
@@ -431,3 +452,45 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
         if (mu - mu_stop) * direction > 0 or T > period_max:
             break
     return orbits
+
+
+def discrete_spinning_branch(start: DiscreteSpinning, mu_min: float, mu_max: float, *, ds: float = 0.05,
+                             ds_max: float = 0.1, max_steps: int = 80, direction: int = -1):
+    """Pseudo-arclength continuation (p = log μ̄) of the simulator's spinning fixed point, through its
+    fold; ``info["sigma"]`` holds the rightmost rates log λ/Δt of the one-step Jacobian."""
+    from .continuation import continue_branch
+
+    n, dt = start.n, start.dt
+    cache: dict[float, ReducedMap] = {}
+
+    def rmap(p):
+        mu = math.exp(p)
+        key = round(mu, 12)
+        if key not in cache:
+            if len(cache) > 16:
+                cache.clear()
+            cache[key] = ReducedMap(start.params.replace(mu=mu), n, dt)
+        return cache[key]
+
+    def G(z, p):
+        return rmap(p).advance(z, 1, dt) - z
+
+    def Gx(z, p):
+        rm = rmap(p)
+        return _dense_jac(lambda x: rm.advance(x, 1, dt) - x, z, rm.scale)
+
+    def Gp(z, p, h=1e-6):
+        return (G(z, p + h) - G(z, p - h)) / (2 * h)
+
+    def monitor(z, p):
+        rm = rmap(p)
+        lam = np.linalg.eigvals(_dense_jac(lambda x: rm.advance(x, 1, dt), z, rm.scale))
+        sig = np.log(lam[np.abs(lam) > 1e-12].astype(complex)) / dt
+        sig = sig[np.argsort(-sig.real)]
+        return {"mu": math.exp(p), "omega": float(z[2 * n + 2]), "sigma": sig[:6]}
+
+    scale = ReducedMap(start.params, n, dt).scale
+    return continue_branch(G, Gx, Gp, start.z, math.log(start.params.mu), p_min=math.log(mu_min),
+                           p_max=math.log(mu_max), ds=ds, ds_max=ds_max, max_steps=max_steps,
+                           direction=direction, scale=np.maximum(np.abs(start.z), scale), monitor=monitor,
+                           event=lambda info: float(info["sigma"][0].real), newton_tol=1e-10)

@@ -59,13 +59,17 @@ def _scales(params: Params, n: int) -> np.ndarray:
 
 
 def step_jacobian(params: Params, n: int, dt: float, state: State | None = None,
-                  rel_step: float = 1e-6) -> np.ndarray:
+                  rel_step: float | None = None) -> np.ndarray:
     """Jacobian ∂z^{k+1}/∂z^k of one :class:`PaperStepper` step (dense, 2N+8 square).
 
     Fourth-order central differences (f(±h), f(±2h)): the step is strongly nonlinear on small scales
     (the penalty term μ̄β_p(1 − |r_s|²)/c of eq. fila_T reacts quadratically to a perturbation), and the
-    second-order quotient's O(h²) error, divided by Δt in σ = (1 − 1/λ)/Δt, would be visible.
+    second-order quotient's O(h²) error, divided by Δt in σ = (1 − 1/λ)/Δt, would be visible. The
+    nonlinearity sharpens as the grid is refined (a node displacement δ changes r_s by δ/h), so the
+    default relative step is min(1e-6, 4e-4/N²) (1e-8 at N = 201; checked against 10× smaller).
     """
+    if rel_step is None:
+        rel_step = min(1e-6, 4e-4 / n**2)
     stepper = PaperStepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0)))
     st0 = state if state is not None else stationary_state(params, n)
     z0 = state_to_vector(st0)
