@@ -85,7 +85,7 @@ def test_config_file(tmp_path):
 def test_blown_up_run_exit_code_3(tmp_path):
     res = CliRunner().invoke(main, ["run", "--E", "1.5", "--mu", "635", "--alpha", "0.3", "--n", "31",
                                     "--dt", "1e-2", "--t-end", "10", "--out", str(tmp_path / "b.nc"),
-                                    "--no-progress"])
+                                    "--scheme", "paper", "--no-progress"])
     assert res.exit_code == 3
     assert "beta_p*dt" in res.output
     assert open_run(tmp_path / "b.nc").attrs["status"] == "blown_up"

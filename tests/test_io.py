@@ -67,14 +67,16 @@ def test_wall_time_limit_interrupts_and_resumes(tmp_path):
 
 def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
     f = tmp_path / "killed.nc"
-    nm = NM.replace(t_end=2000.0)  # long enough that the compiled stepper is still running at 6 s
+    t_end = 1e5  # far longer than the test waits: the run is always killed mid-way
     cmd = [sys.executable, "-m", "elastoquincke.cli", "run", "--E", "1.5", "--mu", "1000", "--alpha",
-           "0.3", "--n", "31", "--t-end", "2000", "--eps-P", "0.05", "--shape-every", "0.5",
+           "0.3", "--n", "31", "--t-end", str(t_end), "--eps-P", "0.05", "--shape-every", "0.5",
            "--out", str(f), "--no-progress", "--checkpoint-every", "0.2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        time.sleep(6.0)
-        assert proc.poll() is None, "the run finished before it could be killed; make it longer"
+        deadline = time.monotonic() + 60
+        while len(list(parts_dir(f).glob("part-*.nc"))) < 4 and time.monotonic() < deadline:
+            assert proc.poll() is None, "the run stopped by itself"
+            time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
     finally:
@@ -85,9 +87,10 @@ def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
     assert ds.attrs["status"] == "running"  # never finished
     assert np.all(np.diff(ds.t.values) > 0)
     t_written = float(ds.t.values[-1])
-    assert t_written > 0.5  # checkpoints were written while it ran
-    done = resume(f, t_end=t_written + 2.0)
-    ref = simulate(P, nm.replace(t_end=t_written + 2.0))
+    assert t_written > 0.0  # checkpoints were written while it ran
+    t_stop = round(t_written + 2.0, 6)
+    done = resume(f, t_end=t_stop)
+    ref = simulate(P, NM.replace(t_end=t_stop))
     np.testing.assert_array_equal(ref.dataset.omega.values, done.dataset.omega.values)
     np.testing.assert_array_equal(ref.dataset.r.values, done.dataset.r.values)
     assert f.exists() and not parts_dir(f).exists()  # merged into one file at the end

@@ -1,4 +1,8 @@
-"""Physics and numerics of the coupled particle–filament simulator (paper §2–3, Appendix A)."""
+"""Physics and numerics of the coupled particle–filament simulator (paper §2–3, Appendix A).
+
+Tests of properties of the paper's scheme (first order in Δt, the β_p·Δt collapse, pinned values)
+use ``scheme="paper"``; the physics tests run with the default scheme.
+"""
 
 from __future__ import annotations
 
@@ -86,7 +90,7 @@ def test_mu600_decays_mu635_grows():
 
 
 def test_mu2000_spins_steadily():
-    r = simulate(Params(E=E, mu=2000, alpha=ALPHA), Numerics(n=101, dt=5e-3, t_end=160))
+    r = simulate(Params(E=E, mu=2000, alpha=ALPHA), Numerics(n=101, dt=5e-3, t_end=160, scheme="paper"))
     om = r.dataset.omega.values
     # §3: μ̄ = 2000 spins steadily with Ω "around −0.6" (the sign depends on the initial kick). We get
     # |Ω| = 0.530 at N = 101, 0.5386 at N = 201, 0.5404 at N = 401 (Δt = 5e-3), i.e. ≈ 0.541 converged:
@@ -140,7 +144,7 @@ def test_inextensibility_small_and_falling_with_n():
 
 def _state_at(n, dt, t_end=4.0):
     p = Params(E=E, mu=1000, alpha=ALPHA)
-    stepper = make_stepper(p, Numerics(n=n, dt=dt, t_end=t_end, eps_P=0.2))
+    stepper = make_stepper(p, Numerics(n=n, dt=dt, t_end=t_end, eps_P=0.2, scheme="paper"))
     st = stepper.initial_state()
     for _ in range(int(round(t_end / dt))):
         st = stepper.step(st)
@@ -171,7 +175,7 @@ def test_second_order_in_n():
 
 
 def test_collapse_is_reported_and_data_kept():
-    r = simulate(Params(E=E, mu=635, alpha=ALPHA), Numerics(n=51, dt=1e-2, t_end=20))
+    r = simulate(Params(E=E, mu=635, alpha=ALPHA), Numerics(n=51, dt=1e-2, t_end=20, scheme="paper"))
     # Known hazard (issue): β_p·Δt = 1 collapses the lagged-tension scheme.
     assert r.status == "blown_up"
     assert "beta_p*dt" in r.message and "reduce dt" in r.message
