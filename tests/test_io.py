@@ -74,7 +74,7 @@ def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
-        while len(list(parts_dir(f).glob("part-*.nc"))) < 4 and time.monotonic() < deadline:
+        while len(list(parts_dir(f).glob("part-*"))) < 4 and time.monotonic() < deadline:
             assert proc.poll() is None, "the run stopped by itself"
             time.sleep(0.05)
         os.kill(proc.pid, signal.SIGKILL)

@@ -164,16 +164,16 @@ class NetCDFWriter:
     """Streams a run to disk as atomic part files, merged into one netCDF file at the end.
 
     While the run goes, records are buffered in memory and, at a checkpoint at most every
-    ``checkpoint_every`` seconds of wall time, written as a complete netCDF part file
-    ``<name>.parts/part-NNNNN.nc`` (to a temporary name, then renamed: a part is either whole or
-    absent). Each part ends with the exact state at its last record (group ``checkpoint``). HDF5 files
-    that are being modified when a process is killed can be left unreadable; parts never are, so a
-    killed run keeps everything up to its last part, and :func:`open_run` reads the parts of a run that
-    never finished. At the end the parts are merged (streaming, one part in memory at a time) into
-    ``<name>`` (again via a temporary file and a rename) and removed.
+    ``checkpoint_every`` seconds of wall time, written as a part file ``<name>.parts/part-NNNNN.h5``
+    (plain HDF5: the records, the shapes and the exact state at the last record, group
+    ``checkpoint``), written to a temporary name and then renamed: a part is either whole or absent.
+    HDF5 files that are being modified when a process is killed can be left unreadable; parts never
+    are, so a killed run keeps everything up to its last part, and :func:`open_run` reads the parts of
+    a run that never finished. At the end the parts are merged (streaming, one part in memory at a time)
+    into the netCDF file ``<name>`` (again via a temporary file and a rename) and removed.
 
-    ``mode="a"`` continues a run for :func:`~elastoquincke.simulation.resume`: its merged file (if
-    any) becomes part 0 of a new set of parts.
+    ``mode="a"`` continues a run for :func:`~elastoquincke.simulation.resume`: the content of its
+    merged file (if any) becomes part 0 of a new set of parts.
     """
 
     def __init__(
@@ -210,17 +210,14 @@ class NetCDFWriter:
             self.parts.mkdir()
             self.n_parts = 0
         elif mode == "a":
-            if self.parts.exists():
+            if self.parts.exists() and _part_files(self.parts):
                 self.n_parts = len(_part_files(self.parts))
             elif self.path.exists():
-                self.parts.mkdir()
-                os.replace(self.path, self.parts / _part_name(0))
+                self.parts.mkdir(exist_ok=True)
+                _netcdf_to_part(self.path, self.parts / _part_name(0))
                 self.n_parts = 1
             else:
                 raise ValueError(f"{self.path} has neither a file nor parts to continue")
-            old = _read_attrs(_part_files(self.parts)[-1])
-            keep = {k: old[k] for k in ("status", "message") if k in old}
-            self.attrs.update(keep)
         else:
             raise ValueError(f"mode must be 'w' or 'a', got {mode!r}")
         self.attrs["status"] = "running"
@@ -249,20 +246,26 @@ class NetCDFWriter:
         shape_t = np.array([self.shape_t[i] for i in keep], dtype=float)
         shapes = np.array([self.shapes[i] for i in keep], dtype=float)
         self.shape_t, self.shapes = [], []
-        final = self.parts / _part_name(self.n_parts)
-        tmp = final.with_suffix(".tmp")
-        with h5netcdf.File(tmp, "w") as f:
-            _write_body(f, self.names, data, shape_t, shapes, self.s, self.attrs)
-            save_state(f.create_group("checkpoint"), state)
-        os.replace(tmp, final)
+        _write_raw_part(self.parts / _part_name(self.n_parts), self.names, data, shape_t, shapes,
+                        self.s, self.attrs, state)
         self.n_parts += 1
 
-    def finish(self, status: str, message: str, state=None) -> None:
-        """Write the last part, then merge all parts into the final file."""
+    def finish(self, status: str, message: str, state=None) -> xr.Dataset | None:
+        """Write the last part, then merge all parts into the final file.
+
+        Returns the run as an in-memory Dataset when it is small (read from the parts before they are
+        merged, which saves reading the final file back), else None.
+        """
         self.attrs.update(status=status, message=message)
         if state is not None and (self.series.rows or self.shapes or self.n_parts == 0):
             self._write_part(state)
+        files = _part_files(self.parts)
+        ds = None
+        if sum(fp.stat().st_size for fp in files) < LOAD_LIMIT_BYTES:
+            ds = _dataset_from_parts([_read_raw_part(fp) for fp in files])
+            ds.attrs.update(self.attrs)
         merge_parts(self.parts, self.path, attrs=self.attrs)
+        return ds
 
     def abort(self) -> None:  # nothing is held open between parts
         pass
@@ -274,43 +277,101 @@ def parts_dir(path: str | Path) -> Path:
     return path.with_name(path.name + ".parts")
 
 
+def has_run_data(path: str | Path) -> bool:
+    """Whether a run file exists, or the part files of a run in progress (or killed) do."""
+    path = Path(path)
+    parts = parts_dir(path)
+    return path.exists() or (parts.is_dir() and bool(_part_files(parts)))
+
+
 def _part_name(i: int) -> str:
-    return f"part-{i:05d}.nc"
+    return f"part-{i:05d}.h5"
 
 
 def _part_files(parts: Path) -> list[Path]:
-    return sorted(parts.glob("part-*.nc"))
+    return sorted(parts.glob("part-*.h5"))
 
 
-def _read_attrs(path: Path) -> dict[str, Any]:
-    with h5netcdf.File(path, "r") as f:
-        return dict(f.attrs)
+def _attrs_dict(obj) -> dict[str, Any]:
+    """HDF5 attributes as plain Python values (netCDF stores scalars as 1-element arrays)."""
+    out = {}
+    for k, v in obj.attrs.items():
+        if isinstance(v, bytes):
+            v = v.decode()
+        elif isinstance(v, np.ndarray) and v.size == 1 and k not in ("x_p", "U"):
+            v = v.reshape(-1)[0]
+            v = v.decode() if isinstance(v, bytes) else v.item() if isinstance(v, np.generic) else v
+        elif isinstance(v, np.generic):
+            v = v.item()
+        out[k] = v
+    return out
 
 
-def _write_body(f, names, data, shape_t, shapes, s, attrs) -> None:
-    dims: dict[str, int] = {"t": data.shape[0]}
+def _write_raw_part(final: Path, names, data, shape_t, shapes, s, attrs, state) -> None:
+    """One part: plain HDF5 (fast to write), under a temporary name, then renamed."""
+    import json
+
+    tmp = final.with_suffix(".tmp")
+    with h5py.File(tmp, "w") as f:
+        d = f.create_dataset("series", data=data.reshape(-1, len(names)))
+        d.attrs["names"] = json.dumps(list(names))
+        if s is not None:
+            f.create_dataset("s", data=s)
+            f.create_dataset("shape_t", data=shape_t.reshape(-1))
+            f.create_dataset("shapes", data=shapes.reshape(-1, s.size, 2))
+        for key, val in attrs.items():
+            f.attrs[key] = val
+        _save_state_h5py(f.create_group("checkpoint"), state)
+    os.replace(tmp, final)
+
+
+def _read_raw_part(path: Path) -> dict[str, Any]:
+    import json
+
+    with h5py.File(path, "r") as f:
+        out = {
+            "names": json.loads(f["series"].attrs["names"]),
+            "series": np.array(f["series"]),
+            "attrs": _attrs_dict(f),
+        }
+        if "shapes" in f:
+            out.update(s=np.array(f["s"]), shape_t=np.array(f["shape_t"]), shapes=np.array(f["shapes"]))
+    return out
+
+
+def _netcdf_to_part(path: Path, part: Path) -> None:
+    """The content of a merged run file as part 0 of a continued run."""
+    with h5py.File(path, "r") as f:
+        attrs = _attrs_dict(f)
+        model = str(attrs.get("model", "full"))
+        names = ["t"] + series_names(model)
+        data = np.stack([np.array(f[k]) for k in names], axis=1) if f["t"].size else np.zeros((0, len(names)))
+        has_shapes = "r" in f
+        s = np.array(f["s"]) if has_shapes else None
+        shape_t = np.array(f["t_shape"]) if has_shapes else None
+        shapes = np.array(f["r"]) if has_shapes else None
+        state = _state_from_h5(f["checkpoint"])
+    _write_raw_part(part, names, data, shape_t, shapes, s, attrs, state)
+
+
+def _netcdf_variables(out, names, n_t, s, n_sh) -> None:
+    dims: dict[str, int] = {"t": n_t}
     if s is not None:
-        dims.update(t_shape=shape_t.size, s=s.size, component=2)
-    f.dimensions = dims
-    for i, k in enumerate(names):
-        v = f.create_variable(k, ("t",), float, data=data[:, i] if data.size else np.zeros(0))
-        v.attrs.update(_meta(k))
+        dims.update(t_shape=n_sh, s=s.size, component=2)
+    out.dimensions = dims
+    for k in names:
+        out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k))
     if s is not None:
-        v = f.create_variable("t_shape", ("t_shape",), float, data=shape_t)
-        v.attrs.update(_meta("t_shape"))
-        v = f.create_variable("s", ("s",), float, data=s)
-        v.attrs.update(_meta("s"))
-        v = f.create_variable("component", ("component",), dtype=h5py.string_dtype())
+        out.create_variable("t_shape", ("t_shape",), float).attrs.update(_meta("t_shape"))
+        out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
+        v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
         v[:] = np.array(["y", "z"], dtype=object)
-        v = f.create_variable("r", ("t_shape", "s", "component"), float,
-                              data=shapes.reshape(-1, s.size, 2))
-        v.attrs.update(_meta("r"))
-    for key, val in attrs.items():
-        f.attrs[key] = val
+        out.create_variable("r", ("t_shape", "s", "component"), float,
+                            chunks=(max(1, min(n_sh, 64)), s.size, 2)).attrs.update(_meta("r"))
 
 
 def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None) -> Path:
-    """Concatenate the part files of a run into ``path`` (atomically) and remove the parts.
+    """Concatenate the part files of a run into the netCDF file ``path`` (atomically), remove the parts.
 
     Streams one part at a time, so memory stays bounded by the largest part.
     """
@@ -319,46 +380,32 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
     files = _part_files(parts)
     if not files:
         raise ValueError(f"no part files in {parts}")
-    with h5netcdf.File(files[0], "r") as f0:
-        names = [k for k in f0.variables if f0.variables[k].dimensions == ("t",)]
-        has_shapes = "r" in f0.variables
-        s = np.array(f0.variables["s"][:]) if has_shapes else None
-        base_attrs = dict(f0.attrs)
     n_t = n_sh = 0
     for fp in files:
-        with h5netcdf.File(fp, "r") as f:
-            n_t += f.dimensions["t"].size
-            n_sh += f.dimensions["t_shape"].size if has_shapes else 0
+        with h5py.File(fp, "r") as f:
+            n_t += f["series"].shape[0]
+            n_sh += f["shape_t"].shape[0] if "shapes" in f else 0
+            names = __import__("json").loads(f["series"].attrs["names"])
+            s = np.array(f["s"]) if "s" in f else None
+            base_attrs = _attrs_dict(f)
     tmp = path.with_name(path.name + ".tmp")
     with h5netcdf.File(tmp, "w") as out:
-        dims: dict[str, int] = {"t": n_t}
-        if has_shapes:
-            dims.update(t_shape=n_sh, s=s.size, component=2)
-        out.dimensions = dims
-        for k in names:
-            out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k))
-        if has_shapes:
-            out.create_variable("t_shape", ("t_shape",), float).attrs.update(_meta("t_shape"))
-            out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
-            v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
-            v[:] = np.array(["y", "z"], dtype=object)
-            out.create_variable("r", ("t_shape", "s", "component"), float,
-                                chunks=(max(1, min(n_sh, 64)), s.size, 2)).attrs.update(_meta("r"))
+        _netcdf_variables(out, names, n_t, s, n_sh)
         i = j = 0
         for fp in files:
-            with h5netcdf.File(fp, "r") as f:
-                m = f.dimensions["t"].size
-                for k in names:
-                    out.variables[k][i : i + m] = f.variables[k][:]
-                i += m
-                if has_shapes:
-                    q = f.dimensions["t_shape"].size
-                    out.variables["t_shape"][j : j + q] = f.variables["t_shape"][:]
-                    out.variables["r"][j : j + q] = f.variables["r"][:]
-                    j += q
-                last = fp
-        with h5netcdf.File(last, "r") as f:
-            save_state(out.create_group("checkpoint"), _state_from_group(f.groups["checkpoint"]))
+            part = _read_raw_part(fp)
+            m = part["series"].shape[0]
+            for col, k in enumerate(names):
+                out.variables[k][i : i + m] = part["series"][:, col]
+            i += m
+            if s is not None:
+                q = part["shape_t"].size
+                out.variables["t_shape"][j : j + q] = part["shape_t"]
+                out.variables["r"][j : j + q] = part["shapes"]
+                j += q
+        with h5py.File(files[-1], "r") as f:
+            state = _state_from_h5(f["checkpoint"])
+        save_state(out.create_group("checkpoint"), state)
         for key, val in {**base_attrs, **(attrs or {})}.items():
             out.attrs[key] = val
     os.replace(tmp, path)
@@ -369,13 +416,17 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
 _STATE_SCALARS = ("t", "step", "theta", "theta_prev", "P_Q", "P_3", "omega", "theta_check")
 
 
-def save_state(grp, state) -> None:
-    """Write a :class:`~elastoquincke.numerics.stepper.State` into an h5netcdf group."""
+def _state_attrs(grp, state) -> None:
     for k in _STATE_SCALARS:
         val = getattr(state, k)
         grp.attrs[k] = int(val) if k == "step" else float(val)
     grp.attrs["x_p"] = np.asarray(state.x_p, dtype=float)
     grp.attrs["U"] = np.asarray(state.U, dtype=float)
+
+
+def save_state(grp, state) -> None:
+    """Write a :class:`~elastoquincke.numerics.stepper.State` into an h5netcdf group."""
+    _state_attrs(grp, state)
     if state.r is not None:
         n = state.r.shape[0]
         if "node" not in grp.dimensions:
@@ -392,10 +443,22 @@ def save_state(grp, state) -> None:
         grp.variables["history"][:] = history
 
 
-def _state_from_group(grp):
+def _save_state_h5py(grp, state) -> None:
+    _state_attrs(grp, state)
+    if state.r is not None:
+        grp.create_dataset("r", data=state.r)
+        grp.create_dataset("tension", data=state.tension)
+    history = getattr(state, "history", None)
+    if history is not None:
+        grp.create_dataset("history", data=history)
+
+
+def _state_from_h5(grp):
+    """A State from a checkpoint group (h5py; the netCDF groups of merged files read the same)."""
     from .numerics.stepper import State
 
-    a = {k: grp.attrs[k] for k in _STATE_SCALARS}
+    # netCDF attributes read back through h5py are 1-element arrays
+    a = {k: np.asarray(grp.attrs[k]).reshape(-1)[0] for k in _STATE_SCALARS}
     st = State(
         t=float(a["t"]),
         step=int(a["step"]),
@@ -408,11 +471,11 @@ def _state_from_group(grp):
         x_p=np.array(grp.attrs["x_p"], dtype=float),
         U=np.array(grp.attrs["U"], dtype=float),
     )
-    if "r" in grp.variables:
-        st.r = np.array(grp.variables["r"][:], dtype=float)
-        st.tension = np.array(grp.variables["tension"][:], dtype=float)
-    if "history" in grp.variables:
-        st.history = np.array(grp.variables["history"][:], dtype=float)
+    if "r" in grp:
+        st.r = np.array(grp["r"], dtype=float)
+        st.tension = np.array(grp["tension"], dtype=float)
+    if "history" in grp:
+        st.history = np.array(grp["history"], dtype=float)
     return st
 
 
@@ -423,11 +486,11 @@ def load_state(path: str | Path):
     src = _part_files(parts)[-1] if parts.exists() and _part_files(parts) else path
     if not src.exists():
         raise ValueError(f"{path} does not exist")
-    with h5netcdf.File(src, "r") as f:
-        if "checkpoint" not in f.groups:
+    with h5py.File(src, "r") as f:
+        if "checkpoint" not in f:
             raise ValueError(f"{path} has no checkpoint: it cannot be resumed")
-        st = _state_from_group(f.groups["checkpoint"])
-        attrs = dict(f.attrs)
+        st = _state_from_h5(f["checkpoint"])
+        attrs = _attrs_dict(f)
     return st, attrs
 
 
@@ -439,18 +502,13 @@ def open_run(path: str | Path, *, lazy: bool | None = None) -> xr.Dataset:
     """Open a run file as an :class:`xarray.Dataset`.
 
     Small files are loaded and closed at once, so that the file can be resumed or rewritten in the same
-    process; files over :data:`LOAD_LIMIT_BYTES` (or ``lazy=True``) are opened lazily.
+    process; files over :data:`LOAD_LIMIT_BYTES` (or ``lazy=True``) are opened lazily. A run that is
+    still going, or was killed, is read from its part files.
     """
     path = Path(path)
     parts = parts_dir(path)
     if parts.exists() and _part_files(parts):
-        # a run that is still going or was killed: read its complete parts
-        pieces = [xr.load_dataset(fp, engine="h5netcdf") for fp in _part_files(parts)]
-        dims = ["t"] + (["t_shape"] if "r" in pieces[0] else [])
-        ds = xr.concat(pieces, dim="t", data_vars="minimal", coords="minimal", compat="override",
-                       join="outer") if len(dims) == 1 else _concat_two(pieces)
-        ds.attrs = dict(pieces[-1].attrs)
-        return ds
+        return _dataset_from_parts([_read_raw_part(fp) for fp in _part_files(parts)])
     if lazy is None:
         lazy = path.stat().st_size > LOAD_LIMIT_BYTES
     if lazy:
@@ -458,10 +516,19 @@ def open_run(path: str | Path, *, lazy: bool | None = None) -> xr.Dataset:
     return xr.load_dataset(path, engine="h5netcdf")
 
 
-def _concat_two(pieces: list[xr.Dataset]) -> xr.Dataset:
-    series = xr.concat([p.drop_dims("t_shape") for p in pieces], dim="t")
-    shapes = xr.concat([p[["r"]] for p in pieces], dim="t_shape")
-    return xr.merge([series, shapes], compat="override", combine_attrs="override")
+def _dataset_from_parts(pieces: list[dict[str, Any]]) -> xr.Dataset:
+    names = pieces[0]["names"]
+    data = np.concatenate([p["series"] for p in pieces], axis=0)
+    coords: dict[str, Any] = {"t": ("t", data[:, 0], _meta("t"))}
+    vars_ = {k: ("t", data[:, i + 1], _meta(k)) for i, k in enumerate(names[1:])}
+    if "shapes" in pieces[0]:
+        s = pieces[0]["s"]
+        coords["t_shape"] = ("t_shape", np.concatenate([p["shape_t"] for p in pieces]), _meta("t_shape"))
+        coords["s"] = ("s", s, _meta("s"))
+        coords["component"] = ("component", np.array(["y", "z"]))
+        vars_["r"] = (("t_shape", "s", "component"),
+                      np.concatenate([p["shapes"] for p in pieces], axis=0), _meta("r"))
+    return xr.Dataset(vars_, coords=coords, attrs=dict(pieces[-1]["attrs"]))
 
 
 def finite_or_nan(x: float) -> float:

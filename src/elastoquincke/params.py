@@ -209,8 +209,10 @@ class Numerics:
     n
         Grid points on the filament N (paper: 201).
     dt
-        Time step Δt. With the paper's lagged-tension scheme the penalty is stable only for roughly
-        β_p·Δt ≲ 0.5.
+        Time step Δt. With ``scheme="bdf2"`` any Δt is stable and the error is O(Δt²): at Ē = 1.5,
+        μ̄ = 635, N = 201 the growth rate is 0.2 % off at Δt = 0.02 and 1 % at 0.04 (the default 5e-3
+        gives 0.015 %; benchmarks/work_precision.py). With the paper's lagged-tension scheme the
+        penalty is stable only for roughly β_p·Δt ≲ 0.5, and the error is O(Δt) (6 % at 5e-3).
     t_end
         Final dimensionless time.
     save_every
@@ -222,7 +224,10 @@ class Numerics:
     theta0
         Initial orientation angle θ₀ of the particle (radians, from e_z).
     scheme
-        Time scheme; ``"paper"`` is the Appendix A scheme (lagged tension, backward Euler).
+        Time scheme. ``"bdf2"`` (the default: the most accurate per unit of work) — second-order BDF
+        with the tension solved together with the shape, its penalty implicit
+        (:mod:`elastoquincke.numerics.bdf2`); ``"paper"`` — the Appendix A scheme (backward Euler,
+        tension lagged), compiled with numba (:mod:`elastoquincke.numerics.fast`), first order.
     max_inextensibility_error
         A run stops (status ``"blown_up"``) when max_s | |r_s| - 1 | exceeds this.
     """

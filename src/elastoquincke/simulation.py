@@ -32,7 +32,7 @@ class BlowUp(RuntimeError):
 def _blow_up_message(params: Params, numerics: Numerics, t: float, what: str) -> str:
     bdt = params.beta_p * numerics.dt
     msg = f"numerical blow-up at t = {t:.6g}: {what}. "
-    if params.filament and bdt > 0.5:
+    if params.filament and numerics.scheme == "paper" and bdt > 0.5:
         msg += (
             f"The paper's lagged-tension scheme is stable only for beta_p*dt <~ 0.5 (here "
             f"beta_p*dt = {bdt:.3g}): reduce dt to <= {0.5 / params.beta_p:.3g}."
@@ -214,8 +214,9 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
     wall = time.perf_counter() - t0
     # the last good sample is consistent: checkpoint it so that nothing finished is lost
     if isinstance(writer, NetCDFWriter):
-        writer.finish(status, message, state=good)
-        ds = open_run(path)
+        ds = writer.finish(status, message, state=good)
+        if ds is None:
+            ds = open_run(path)
     else:
         writer.checkpoint(good)
         ds = writer.finish(status, message)

@@ -558,13 +558,16 @@ def _run_full(point: Point, partial: Path, stream: bool = True):
 
 
 def _parts(partial: Path) -> Path:
-    return partial.with_name(partial.name + ".parts")
+    from .io import parts_dir
+
+    return parts_dir(partial)
 
 
 def _partial_exists(partial: Path) -> bool:
     """A run in progress: its file, or the part files the simulator streams before merging them."""
-    parts = _parts(partial)
-    return partial.exists() or (parts.is_dir() and any(parts.glob("part-*.nc")))
+    from .io import has_run_data
+
+    return has_run_data(partial)
 
 
 def _remove_partial(partial: Path, *, keep_file: bool = False) -> None:

@@ -1,0 +1,201 @@
+"""Work–precision of the time schemes: error of the linear growth rate and period against CPU time.
+
+Problem: Ē = 1.5, α = 0.3, μ̄ = 635 (just above μ̄_cri1: the stationary state is unstable and Ω grows
+in an oscillatory way, paper §3 and Fig. 4a), N = 201, ε_P = 1e-3, run to t = 420.
+
+Measurement (the paper's Fig. 4a inset): local peaks of |Ω| (parabola-refined,
+:func:`elastoquincke.analysis.signals.local_peaks`) with 50 <= t <= 400; σ_r = slope of the
+least-squares line log|Ω^lpk| = a + σ_r t; the period = twice the slope of the least-squares line of
+the peak times against their index (successive |Ω| peaks alternate in sign, half a period apart).
+The window is fixed, so every run is measured the same way.
+
+Reference (converged in Δt at N = 201, same measurement), recorded below in ``REFERENCE``: Richardson
+extrapolation of BDF2 at Δt = 0.01 and 5e-3, (4 X(Δt/2) − X(Δt)) / 3, which agrees with the
+first-order Richardson extrapolation of the paper's scheme at Δt = 1.25e-3 and 6.25e-4,
+2 X(Δt/2) − X(Δt), to the digits given in ``REFERENCE_CHECK`` (``--reference`` recomputes both).
+
+Schemes: ``paper`` (Appendix A: backward Euler, lagged tension; stable only for β_p·Δt ≲ 0.5, i.e.
+Δt ≲ 5e-3), ``paper+R`` (two paper runs at Δt and Δt/2 combined by Richardson extrapolation, cost of
+both), ``bdf2`` (second order, tension and penalty implicit).
+
+Run: ``python benchmarks/work_precision.py`` (5–10 minutes on one core; ``--quick`` about 1 minute)
+— prints the table, writes ``work_precision.png`` (``--png PATH``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from elastoquincke import Numerics, Params
+from elastoquincke.numerics.stepper import make_stepper
+
+PARAMS = Params(E=1.5, mu=635.0, alpha=0.3)
+N = 201
+EPS_P = 1e-3
+T_END = 420.0
+WINDOW = (50.0, 400.0)
+
+#: converged values (Δt → 0 at N = 201) — see the module docstring; produced by ``--reference``
+REFERENCE = {"growth_rate": 0.00469567, "period": 18.71878}
+#: the paper scheme's own Richardson limit, as a check of REFERENCE
+REFERENCE_CHECK = {"growth_rate": 0.00469567, "period": 18.71872}
+
+PAPER_DTS = (5e-3, 2.5e-3, 1.25e-3, 6.25e-4)
+BDF2_DTS = (0.16, 0.08, 0.04, 0.02, 0.01)
+QUICK = {"paper": (5e-3, 2.5e-3), "bdf2": (0.08, 0.04, 0.02)}
+TARGET = 0.01
+
+
+def _peaks(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        from elastoquincke.analysis.signals import local_peaks
+
+        pk = local_peaks(t, x, kind="abs")
+        return pk.t, pk.value
+    except ImportError:  # analysis layer absent: the same parabola refinement, written out
+        a = np.abs(x)
+        i = np.nonzero((a[1:-1] > a[:-2]) & (a[1:-1] >= a[2:]))[0] + 1
+        y0, y1, y2 = x[i - 1], x[i], x[i + 1]
+        d = y0 - 2 * y1 + y2
+        u = np.where(d != 0, 0.5 * (y0 - y2) / d, 0.0)
+        h = t[1] - t[0]
+        return t[i] + u * h, y1 - 0.25 * (y0 - y2) * u
+
+
+def measure(t: np.ndarray, omega: np.ndarray) -> dict[str, float]:
+    """σ_r and the period from the local peaks of |Ω| in WINDOW (module docstring)."""
+    tp, vp = _peaks(t, omega)
+    sel = (tp >= WINDOW[0]) & (tp <= WINDOW[1])
+    tp, vp = tp[sel], vp[sel]
+    if tp.size < 4:
+        return {"growth_rate": math.nan, "period": math.nan, "n_peaks": int(tp.size)}
+    rate = np.polyfit(tp, np.log(np.abs(vp)), 1)[0]
+    half = np.polyfit(np.arange(tp.size), tp, 1)[0]
+    return {"growth_rate": float(rate), "period": float(2.0 * half), "n_peaks": int(tp.size)}
+
+
+def run(scheme: str, dt: float) -> dict:
+    nm = Numerics(n=N, dt=dt, t_end=T_END, eps_P=EPS_P, scheme=scheme)
+    s = make_stepper(PARAMS, nm)
+    st = s.initial_state()
+    m = nm.n_steps
+    om = np.empty(m + 1)
+    om[0] = st.omega
+    c0, w0 = time.process_time(), time.perf_counter()
+    for i in range(m):
+        st = s.step(st)
+        om[i + 1] = st.omega
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    res = {"scheme": scheme, "dt": dt, "steps": m, "cpu_s": cpu, "wall_s": wall,
+           "finite": bool(np.all(np.isfinite(om)))}
+    res.update(measure(np.arange(m + 1) * dt, om))
+    return res
+
+
+def richardson(a: dict, b: dict, order: int) -> dict:
+    """Combine runs at Δt (a) and Δt/2 (b): X = (2^p X(Δt/2) − X(Δt)) / (2^p − 1), cost of both."""
+    f = 2.0**order
+    out = {"scheme": f"{a['scheme']}+R", "dt": a["dt"], "steps": a["steps"] + b["steps"],
+           "cpu_s": a["cpu_s"] + b["cpu_s"], "wall_s": a["wall_s"] + b["wall_s"], "finite": True}
+    for k in ("growth_rate", "period"):
+        out[k] = (f * b[k] - a[k]) / (f - 1.0)
+    out["n_peaks"] = b["n_peaks"]
+    return out
+
+
+def errors(r: dict, ref: dict) -> dict:
+    return {k: abs(r[k] / ref[k] - 1.0) for k in ("growth_rate", "period")}
+
+
+def reference() -> None:
+    b1, b2 = run("bdf2", 0.01), run("bdf2", 0.005)
+    p1, p2 = run("paper", 1.25e-3), run("paper", 6.25e-4)
+    rb, rp = richardson(b1, b2, 2), richardson(p1, p2, 1)
+    for label, r in (("bdf2 dt=0.01", b1), ("bdf2 dt=0.005", b2), ("paper dt=1.25e-3", p1),
+                     ("paper dt=6.25e-4", p2), ("bdf2 Richardson", rb), ("paper Richardson", rp)):
+        print(f"{label:20s} growth_rate {r['growth_rate']:.8f} period {r['period']:.6f}")
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer runs (about a minute)")
+    ap.add_argument("--reference", action="store_true", help="recompute the reference values and exit")
+    ap.add_argument("--png", default="work_precision.png", help="figure file (default: %(default)s)")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args(argv)
+    if args.reference:
+        reference()
+        return
+    dts = QUICK if args.quick else {"paper": PAPER_DTS, "bdf2": BDF2_DTS}
+    la0 = os.getloadavg()
+    runs = {sch: [run(sch, dt) for dt in dts[sch]] for sch in ("paper", "bdf2")}
+    pr = runs["paper"]
+    runs["paper+R"] = [richardson(pr[i], pr[i + 1], 1) for i in range(len(pr) - 1)]
+    la1 = os.getloadavg()
+    rows = []
+    for sch in ("paper", "paper+R", "bdf2"):
+        for r in runs[sch]:
+            r.update({f"err_{k}": v for k, v in errors(r, REFERENCE).items()})
+            rows.append(r)
+    if args.json:
+        print(json.dumps(rows))
+    print(f"# work-precision, Ē=1.5 μ̄=635 α=0.3 N={N} ε_P={EPS_P:g}, fit window {WINDOW}")
+    print(f"# reference σ_r = {REFERENCE['growth_rate']:.8f}, period = {REFERENCE['period']:.5f} "
+          "(Richardson in Δt; module docstring)")
+    print(f"# load average {la0[0]:.2f} before, {la1[0]:.2f} after, on {os.cpu_count()} cores; "
+          "times are CPU time of this process (wall in parentheses)")
+    print("| scheme | Δt | steps | CPU s (wall) | σ_r | σ_r error | period | period error |")
+    print("|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['scheme']} | {r['dt']:g} | {r['steps']} | {r['cpu_s']:.1f} ({r['wall_s']:.1f}) | "
+              f"{r['growth_rate']:.6f} | {100 * r['err_growth_rate']:.3f} % | {r['period']:.4f} | "
+              f"{100 * r['err_period']:.4f} % |")
+    # cost of 1 % on σ_r: bdf2 — cheapest run that meets it; paper — first-order extrapolation in Δt
+    # from its finest run (error ∝ Δt, cost ∝ 1/Δt)
+    ok = [r for r in runs["bdf2"] if r["err_growth_rate"] <= TARGET]
+    fine = min(runs["paper"], key=lambda r: r["dt"])
+    paper_cost = fine["cpu_s"] * fine["err_growth_rate"] / TARGET
+    paper_dt = fine["dt"] * TARGET / fine["err_growth_rate"]
+    if ok:
+        best = min(ok, key=lambda r: r["cpu_s"])
+        print(f"# 1 % on σ_r: bdf2 at Δt = {best['dt']:g} ({best['cpu_s']:.1f} s CPU); paper needs "
+              f"Δt ≈ {paper_dt:.2g} (≈ {paper_cost:.0f} s CPU, extrapolated): {paper_cost / best['cpu_s']:.0f}× "
+              "more CPU time")
+    _plot(runs, Path(args.png))
+    print(f"# figure: {args.png}")
+
+
+def _plot(runs: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
+    style = {"paper": ("o-", "C0"), "paper+R": ("s--", "C2"), "bdf2": ("^-", "C3")}
+    for ax, key, label in ((axes[0], "growth_rate", "growth rate σ_r"), (axes[1], "period", "period")):
+        for sch, rs in runs.items():
+            x = [r["cpu_s"] for r in rs]
+            y = [max(r["err_" + key], 1e-9) for r in rs]
+            ax.loglog(x, y, style[sch][0], color=style[sch][1], label=sch)
+            for r, xi, yi in zip(rs, x, y):
+                ax.annotate(f"{r['dt']:g}", (xi, yi), fontsize=7, xytext=(3, 3), textcoords="offset points")
+        if key == "growth_rate":
+            ax.axhline(TARGET, color="grey", lw=0.8, ls=":")
+        ax.set_xlabel("CPU time of the run (s)")
+        ax.set_ylabel(f"relative error of the {label}")
+        ax.set_title(f"{label}: Ē=1.5, μ̄=635, α=0.3, N={N}")
+        ax.legend()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
