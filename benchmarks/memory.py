@@ -78,7 +78,8 @@ def main(argv=None) -> None:
               f"{r['file_MiB']:.1f} | {r['wall_s']:.1f} |")
     if len(rows) >= 2:
         a, b = rows[0], rows[-1]
-        print(f"# t_end × {b['t_end'] / a['t_end']:g}: peak RSS {a['peak_rss_MiB']:.1f} → {b['peak_rss_MiB']:.1f} MiB, "
+        print(f"# t_end × {b['t_end'] / a['t_end']:g}: peak RSS {a['peak_rss_MiB']:.1f} → "
+              f"{b['peak_rss_MiB']:.1f} MiB, "
               f"traced peak {a['traced_peak_MiB']:.1f} → {b['traced_peak_MiB']:.1f} MiB "
               f"(file {a['file_MiB']:.1f} → {b['file_MiB']:.1f} MiB)")
 

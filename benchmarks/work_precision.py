@@ -3,7 +3,8 @@
 Problem: Ē = 1.5, α = 0.3, μ̄ = 635 (just above μ̄_cri1: the stationary state is unstable and Ω grows
 in an oscillatory way, paper §3 and Fig. 4a), N = 201, ε_P = 1e-3, run to t = 420.
 
-Measurement (the paper's Fig. 4a inset): local peaks of |Ω| (parabola-refined,
+Measurement (the paper's Fig. 4a inset): Ω sampled every 0.04 (every step for larger Δt); local
+peaks of |Ω| (parabola-refined,
 :func:`elastoquincke.analysis.signals.local_peaks`) with 50 <= t <= 400; σ_r = slope of the
 least-squares line log|Ω^lpk| = a + σ_r t; the period = twice the slope of the least-squares line of
 the peak times against their index (successive |Ω| peaks alternate in sign, half a period apart).
@@ -41,11 +42,18 @@ N = 201
 EPS_P = 1e-3
 T_END = 420.0
 WINDOW = (50.0, 400.0)
+#: Ω is sampled every SAMPLE (or every step when Δt is larger): near a peak successive samples then
+#: differ by ~ω²|Ω|SAMPLE²/2 ≈ 3e-8, far above the ~1e-9 round-off noise of Ω at N = 201, which with
+#: samples at every step of Δt = 5e-3 makes spurious double peaks
+SAMPLE = 0.04
 
-#: converged values (Δt → 0 at N = 201) — see the module docstring; produced by ``--reference``
-REFERENCE = {"growth_rate": 0.00469567, "period": 18.71878}
-#: the paper scheme's own Richardson limit, as a check of REFERENCE
-REFERENCE_CHECK = {"growth_rate": 0.00469567, "period": 18.71872}
+#: converged values (Δt → 0 at N = 201) — see the module docstring; produced by ``--reference``:
+#: BDF2 at Δt = 0.01 / 5e-3: σ_r 0.00469319 / 0.00469506, period 18.719893 / 18.719022, Richardson
+#: (second order) 0.00469568 and 18.718732 (rounded below)
+REFERENCE = {"growth_rate": 0.00469568, "period": 18.71873}
+#: the paper scheme's own Richardson limit (first order; Δt = 1.25e-3 / 6.25e-4: σ_r 0.00462521 /
+#: 0.00466044, period 18.718668 / 18.718710), as a check of REFERENCE: agreement to 2e-6 relative
+REFERENCE_CHECK = {"growth_rate": 0.00469567, "period": 18.71875}
 
 PAPER_DTS = (5e-3, 2.5e-3, 1.25e-3, 6.25e-4)
 BDF2_DTS = (0.16, 0.08, 0.04, 0.02, 0.01)
@@ -86,16 +94,18 @@ def run(scheme: str, dt: float) -> dict:
     s = make_stepper(PARAMS, nm)
     st = s.initial_state()
     m = nm.n_steps
-    om = np.empty(m + 1)
+    stride = max(1, int(round(SAMPLE / dt)))
+    om = np.empty(m // stride + 1)
     om[0] = st.omega
     c0, w0 = time.process_time(), time.perf_counter()
-    for i in range(m):
+    for i in range(1, m + 1):
         st = s.step(st)
-        om[i + 1] = st.omega
+        if i % stride == 0:
+            om[i // stride] = st.omega
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     res = {"scheme": scheme, "dt": dt, "steps": m, "cpu_s": cpu, "wall_s": wall,
            "finite": bool(np.all(np.isfinite(om)))}
-    res.update(measure(np.arange(m + 1) * dt, om))
+    res.update(measure(np.arange(om.size) * (stride * dt), om))
     return res
 
 
@@ -166,8 +176,8 @@ def main(argv=None) -> None:
     if ok:
         best = min(ok, key=lambda r: r["cpu_s"])
         print(f"# 1 % on σ_r: bdf2 at Δt = {best['dt']:g} ({best['cpu_s']:.1f} s CPU); paper needs "
-              f"Δt ≈ {paper_dt:.2g} (≈ {paper_cost:.0f} s CPU, extrapolated): {paper_cost / best['cpu_s']:.0f}× "
-              "more CPU time")
+              f"Δt ≈ {paper_dt:.2g} (≈ {paper_cost:.0f} s CPU, extrapolated): "
+              f"{paper_cost / best['cpu_s']:.0f}× more CPU time")
     _plot(runs, Path(args.png))
     print(f"# figure: {args.png}")
 

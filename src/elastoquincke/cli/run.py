@@ -29,7 +29,7 @@ _NUMERIC_FLAGS = [
     click.option("--shape-every", "shape_every", type=float, help="filament-shape interval (default 0.5)"),
     click.option("--eps-P", "eps_P", type=float, help="initial dipole perturbation ε_P (default 1e-3)"),
     click.option("--theta0", type=float, help="initial orientation angle θ₀ (default 0)"),
-    click.option("--scheme", type=str, help="time scheme (default: paper)"),
+    click.option("--scheme", type=str, help="time scheme: bdf2 (default) or paper"),
 ]
 
 

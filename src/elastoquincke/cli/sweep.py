@@ -29,7 +29,7 @@ _AXES = [
     ("--shape-every", "shape_every", "filament-shape interval (default 0.5)"),
     ("--eps-P", "eps_P", "initial dipole perturbation ε_P (default 1e-3)"),
     ("--theta0", "theta0", "initial orientation angle θ₀ (default 0)"),
-    ("--scheme", "scheme", "time scheme (default: paper)"),
+    ("--scheme", "scheme", "time scheme: bdf2 (default) or paper"),
     ("--max-inextensibility-error", "max_inextensibility_error", "blow-up threshold (default 0.05)"),
 ]
 AXIS_FLAG = {name: flag for flag, name, _ in _AXES}

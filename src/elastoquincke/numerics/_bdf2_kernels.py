@@ -183,8 +183,8 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
                 q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * (sT + k), (2.0 * c * w + dg) * st)
         pb = -2.0 * mu * beta
         q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 0, j, pb * ty * st, pb * tz * st)
-        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 1, j, (7.0 * c * s4y - 2.0 * c * Tk * ssy) * st,
-                   (7.0 * c * s4z - 2.0 * c * Tk * ssz) * st)
+        q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 1, j,
+                   (7.0 * c * s4y - 2.0 * c * Tk * ssy) * st, (7.0 * c * s4z - 2.0 * c * Tk * ssz) * st)
         q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 2, j, 12.0 * c * s3y * st, 12.0 * c * s3z * st)
         q = _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, 3, j, 7.0 * c * ssy * st, 7.0 * c * ssz * st)
         rhs = (-2.0 * c * Tk * (ssy * ssy + ssz * ssz) + 7.0 * c * (ssy * s4y + ssz * s4z)

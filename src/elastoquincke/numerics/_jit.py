@@ -24,10 +24,14 @@ _warned: set[str] = set()
 
 
 def njit(fn):
-    """``numba.njit(cache=True)`` when numba is importable, else the function unchanged."""
+    """``numba.njit(cache=True)`` when numba is importable, else the function unchanged.
+
+    ``error_model="numpy"``: a division by zero gives inf/nan (which the run control reports as a
+    blow-up) instead of raising, and divisions need no zero test.
+    """
     if _numba is None:
         return fn
-    return _numba.njit(cache=True, nogil=True)(fn)
+    return _numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
 
 
 def warn_once(key: str, message: str) -> None:

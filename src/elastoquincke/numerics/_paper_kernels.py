@@ -96,28 +96,32 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
     b2m, b20, b2p = SW[1, 2, 0], SW[1, 2, 1], SW[1, 2, 2]
     c3mm, c3m, c3p, c3pp = SW[2, 2, 0], SW[2, 2, 1], SW[2, 2, 3], SW[2, 2, 4]
     d4mm, d4m, d40, d4p, d4pp = SW[3, 2, 0], SW[3, 2, 1], SW[3, 2, 2], SW[3, 2, 3], SW[3, 2, 4]
-    for j in range(1, n - 1):
-        if j == 1 or j == n - 2:
-            sy, sz, ssy, ssz, s3y, s3z, s4y, s4z = _derivs(r, SS, SW, j)
-        else:
-            ymm = r[j - 2, 0]
-            ym = r[j - 1, 0]
-            y0 = r[j, 0]
-            yp = r[j + 1, 0]
-            ypp = r[j + 2, 0]
-            zmm = r[j - 2, 1]
-            zm = r[j - 1, 1]
-            z0 = r[j, 1]
-            zp = r[j + 1, 1]
-            zpp = r[j + 2, 1]
-            sy = a1m * ym + a1p * yp
-            sz = a1m * zm + a1p * zp
-            ssy = b2m * ym + b20 * y0 + b2p * yp
-            ssz = b2m * zm + b20 * z0 + b2p * zp
-            s3y = c3mm * ymm + c3m * ym + c3p * yp + c3pp * ypp
-            s3z = c3mm * zmm + c3m * zm + c3p * zp + c3pp * zpp
-            s4y = d4mm * ymm + d4m * ym + d40 * y0 + d4p * yp + d4pp * ypp
-            s4z = d4mm * zmm + d4m * zm + d40 * z0 + d4p * zp + d4pp * zpp
+    for j in (1, n - 2):  # centred D1, D2 but one-sided D3, D4
+        sy, sz, ssy, ssz, s3y, s3z, s4y, s4z = _derivs(r, SS, SW, j)
+        t_int[j, 0] = sy
+        t_int[j, 1] = sz
+        pen = pc * (1.0 - (sy * sy + sz * sz))
+        rhs[j] = 0.5 * (-7.0 * (ssy * s4y + ssz * s4z) - 6.0 * (s3y * s3y + s3z * s3z) - pen)
+        diag[j] = -2.0 * ih2 - 0.5 * (ssy * ssy + ssz * ssz)
+    for j in range(2, n - 2):  # branch-free interior
+        ymm = r[j - 2, 0]
+        ym = r[j - 1, 0]
+        y0 = r[j, 0]
+        yp = r[j + 1, 0]
+        ypp = r[j + 2, 0]
+        zmm = r[j - 2, 1]
+        zm = r[j - 1, 1]
+        z0 = r[j, 1]
+        zp = r[j + 1, 1]
+        zpp = r[j + 2, 1]
+        sy = a1m * ym + a1p * yp
+        sz = a1m * zm + a1p * zp
+        ssy = b2m * ym + b20 * y0 + b2p * yp
+        ssz = b2m * zm + b20 * z0 + b2p * zp
+        s3y = c3mm * ymm + c3m * ym + c3p * yp + c3pp * ypp
+        s3z = c3mm * zmm + c3m * zm + c3p * zp + c3pp * zpp
+        s4y = d4mm * ymm + d4m * ym + d40 * y0 + d4p * yp + d4pp * ypp
+        s4z = d4mm * zmm + d4m * zm + d40 * z0 + d4p * zp + d4pp * zpp
         t_int[j, 0] = sy
         t_int[j, 1] = sz
         pen = pc * (1.0 - (sy * sy + sz * sz))
@@ -185,14 +189,17 @@ def paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl,
     M[:, :] = 0.0
     # ---- eq. fila_pos at the interior nodes (backward Euler, tension implicit in r^{k+1}) -------
     mdt = mu / dt
-    w1c = bw[30:35]  # centred D1, D2, D4 weights of PaperStepper (offsets -2..2)
-    w2c = bw[35:40]
-    w4c = bw[40:45]
+    # centred D1, D2, D4 weights of PaperStepper (offsets -2..2), in registers
+    w1c = (bw[30], bw[31], bw[32], bw[33], bw[34])
+    w2c = (bw[35], bw[36], bw[37], bw[38], bw[39])
+    w4c = (bw[40], bw[41], bw[42], bw[43], bw[44])
+    d1m = SW[0, 2, 0]
+    d1p = SW[0, 2, 2]
     for j in range(2, n - 2):
         ty = t_int[j, 0]
         tz = t_int[j, 1]
         Tj = T[j]
-        Ts = SW[0, j, 0] * T[j - 1] + SW[0, j, 2] * T[j + 1]  # centred D1 (middle weight 0)
+        Ts = d1m * T[j - 1] + d1p * T[j + 1]  # centred D1 (middle weight 0)
         pyy = 1.0 + ty * ty
         pyz = ty * tz
         pzz = 1.0 + tz * tz

@@ -126,9 +126,15 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
                 ext[i] = max(ext[i], e)
     for k in range(n - 1, -1, -1):
         dk = k * S + kl
-        acc = b[k]
-        for c in range(k + 1, ext[k] + 1):
-            acc -= F[dk + c] * x[c]
+        e = ext[k]
+        if e - k <= 5 and k + 5 < n:
+            q = dk + k
+            acc = (b[k] - F[q + 5] * x[k + 5] - F[q + 4] * x[k + 4] - F[q + 3] * x[k + 3]
+                   - F[q + 2] * x[k + 2] - F[q + 1] * x[k + 1])
+        else:
+            acc = b[k]
+            for c in range(k + 1, e + 1):
+                acc -= F[dk + c] * x[c]
         x[k] = acc * F[dk + k]
     return swaps
 

@@ -6,11 +6,14 @@ term μ̄β_p(1 − |r_s|²) of eq. fila_T makes it unstable beyond β_p·Δt �
 where it is still ~6 % off the converged growth rate. This scheme removes both limits:
 
 * **Tension in the coupled solve.** T^{k+1} is an unknown next to r^{k+1} (3N + 5 unknowns): eq.
-  fila_T is imposed at step k+1 with its penalty linearised implicitly,
-  |r_s^{k+1}|² ≈ 2 r_s*·r_s^{k+1} − |r_s*|², so the decay of the extensibility error at the rate 2β_p
-  is treated implicitly (A-stable) instead of explicitly. The products T r_ss and T_s r_s of eq.
-  fila_pos and T r_s of eq. num_force_free are linearised about (T^k, r*): T r_ss ≈ T^{k+1} r_ss* +
-  T^k r_ss^{k+1} − T^k r_ss*, an O(Δt³) error per step.
+  fila_T is imposed at step k+1 with every product linearised about the extrapolated state (one
+  Newton step): the penalty |r_s^{k+1}|² ≈ 2 r_s*·r_s^{k+1} − |r_s*|², so the decay of the
+  extensibility error at the rate 2β_p is treated implicitly (A-stable) instead of explicitly; and the
+  curvature terms r_ss·r_ssss, |r_sss|², T|r_ss|² likewise (taken explicitly at r* they make BDF2
+  blow up in strongly bent states, e.g. the spin-up at μ̄ = 2000, N = 41). The products T r_ss and
+  T_s r_s of eq. fila_pos, T r_s of eq. num_force_free and r_ss·r_sss of the tension condition at
+  s = 0 are linearised the same way, e.g. T r_ss ≈ T^{k+1} r_ss* + T^k r_ss^{k+1} − T^k r_ss*
+  (an O(Δt³) error per step).
 * **BDF2** for r, x_p, θ, P_Q, P_3: (3X^{k+1} − 4X^k + X^{k−1}) / (2Δt) = rhs^{k+1}, with the explicit
   coefficients (the tangent of the projection term c(r_s·r_ssss)r_s, |r_ss|² and the curvature terms
   of eq. fila_T, θ̌ of eq. num_torque_free_dis) extrapolated to second order,
@@ -21,11 +24,13 @@ where it is still ~6 % off the converged growth rate. This scheme removes both l
 * The tension boundary condition at s = 0, 2c T_s + 6c r_ss·r_sss = −μ̄ r_s·r_t with r_s·r_t = r_s·U,
   takes U^{k+1} implicitly (the paper's scheme lags it).
 
-For Δt → 0 at fixed N both schemes converge to the same semi-discrete solution; this one with error
-O(Δt²) (``tests/test_bdf2.py`` fits the order). Cost per step at N = 201 is ~2–3× the compiled
-paper step (a wider band: 3 unknowns per node); see ``benchmarks/work_precision.py`` for accuracy
-per unit of work. The state carries what BDF2 needs of step k−1 in :attr:`State.history`, so
-checkpoint and resume are exact.
+For Δt → 0 at fixed N both schemes converge to the same semi-discrete solution (the Richardson
+limits of their growth rates at Ē = 1.5, μ̄ = 635, N = 201 agree to 2e-6), this one with error O(Δt²)
+(``tests/test_bdf2.py`` fits the order). Cost per step at N = 201 is ~3× the compiled paper step (a
+wider band: 3 unknowns per node, and partial pivoting pairs each T_j with the tension equation of
+node j+1, about one row swap per node); but Δt can be 8× larger for 1 % on the growth rate, and the
+error falls 4× per halving — ``benchmarks/work_precision.py``. The state carries what BDF2 needs of
+step k−1 in :attr:`State.history`, so checkpoint and resume are exact.
 """
 
 from __future__ import annotations
@@ -38,8 +43,8 @@ from ..params import Numerics, Params
 from ..physics import quincke
 from ._jit import warn_once
 from .banded import pattern_extents
-from .fd import Grid
 from .fast import stencil_arrays
+from .fd import Grid
 from .stepper import N_PARTICLE, PaperStepper, State, _tangent
 
 __all__ = ["BDF2Stepper"]

@@ -163,14 +163,15 @@ class FastPaperStepper(PaperStepper):
         self._slices = (slice(N_PARTICLE, nu), slice(nu, nu + n), slice(nu + n, nu + n + 2))
         # interior stencils are translation invariant (the kernel loads them from node 2 and applies
         # them at offsets -2..2; storage may shift a stencil, so compare by offset)
+        j = np.arange(2, n - 2)
         for d, w in enumerate((g.d1, g.d2, g.d3, g.d4)):
-            j = np.arange(2, n - 2)
+            offs = (w.start[j, None] + np.arange(w.width)) - j[:, None] + 4  # offset + 4, per entry
             by_offset = np.zeros((n - 4, 9))
-            np.add.at(by_offset, (np.repeat(j - 2, w.width), ((w.start[j, None] + np.arange(w.width)) - j[:, None] + 4).ravel()),
-                      w.weights[j].ravel())
+            np.add.at(by_offset, (np.repeat(j - 2, w.width), offs.ravel()), w.weights[j].ravel())
             ref = np.zeros(9)
-            ref[w.start[2] - 2 + 4 : w.start[2] - 2 + 4 + w.width] = w.weights[2]
-            if not (np.array_equal(by_offset, np.broadcast_to(ref, by_offset.shape)) and w.start[2] == 2 - (1 if d < 2 else 2)):
+            ref[w.start[2] + 2 : w.start[2] + 2 + w.width] = w.weights[2]
+            centred = w.start[2] == 2 - (1 if d < 2 else 2)
+            if not (centred and np.array_equal(by_offset, np.broadcast_to(ref, by_offset.shape))):
                 raise ValueError(f"interior stencil of order {d + 1} is not the same centred one")
         if g.d1.weights[2, 1] != 0.0 or g.d3.weights[2, 2] != 0.0:
             raise ValueError("centred odd-order stencils must have a zero middle weight")
