@@ -11,8 +11,9 @@ For each N the steppers are timed side by side in the same process, in alternati
 state 200 steps into a run (Ē = 1.5, μ̄ = 635, α = 0.3, Δt = 5e-3); the table gives the median over
 the blocks of the CPU time per step (``time.process_time``: on a shared machine the wall clock also
 counts other jobs' time slices) and the minimum, which is what the code costs when nothing else runs.
-Compile time: a fresh interpreter with an empty numba cache (cold) and again with the cache filled
-(warm), measured around the first use of each kernel set.
+``diagnostics`` (called at every saved sample) is timed the same way. Compile time: a fresh
+interpreter with an empty numba cache (cold) and again with the cache filled (warm), measured
+around the first use of each kernel set.
 
 Run: ``python benchmarks/step_cost.py`` (about a minute; ``taskset -c 1`` pins it to one core).
 Options: ``--n 101 201``, ``--blocks 7``, ``--json``.
@@ -94,8 +95,13 @@ def measure(n: int, blocks: int) -> dict[str, float]:
     ab2[kl:] = ab
     n_base = max(20, int(0.05 / 5e-4 * 201 / n))
     n_fast = 20 * n_base
-    res = {"baseline": [], "fast": [], "bdf2": [], "dgbsv": []}
+    res = {"baseline": [], "fast": [], "bdf2": [], "dgbsv": [], "diag_baseline": [], "diag_fast": []}
     for _ in range(blocks):
+        for key, s in (("diag_baseline", base), ("diag_fast", fst)):
+            t0 = time.process_time()
+            for _ in range(n_base):
+                s.diagnostics(sb)
+            res[key].append((time.process_time() - t0) / n_base)
         res["baseline"].append(_block(base, sb, n_base))
         res["fast"].append(_block(fst, sf, n_fast))
         res["bdf2"].append(_block(bdf, sd, n_fast // 2))
@@ -139,14 +145,15 @@ def main(argv=None) -> None:
         return
     print(f"# step cost, Ē=1.5 μ̄=635 α=0.3 Δt={DT:g}; CPU µs/step, median (min) of {args.blocks} blocks")
     print(f"# {load_before} (before), {load_after} (after)")
-    hdr = ("N", "baseline", "fast", "ratio", "µs per unit t (fast)", "bdf2", "dgbsv alone")
+    hdr = ("N", "baseline", "fast", "ratio", "µs per unit t (fast)", "bdf2", "dgbsv alone",
+           "diagnostics baseline / fast")
     print("| " + " | ".join(hdr) + " |")
     print("|" + "---|" * len(hdr))
     for r in rows:
         print(f"| {r['n']} | {r['baseline_us']:.0f} ({r['baseline_min_us']:.0f}) | {r['fast_us']:.1f} "
               f"({r['fast_min_us']:.1f}) | {r['ratio']:.1f} ({r['ratio_min']:.1f}) | "
               f"{r['fast_us'] / DT:.0f} | {r['bdf2_us']:.1f} ({r['bdf2_min_us']:.1f}) | "
-              f"{r['dgbsv_us']:.1f} |")
+              f"{r['dgbsv_us']:.1f} | {r['diag_baseline_us']:.1f} / {r['diag_fast_us']:.2f} |")
     if len(rows) > 1:
         ns = np.array([r["n"] for r in rows], dtype=float)
         for key in ("baseline", "fast", "bdf2"):

@@ -93,6 +93,7 @@ def run(scheme: str, dt: float) -> dict:
     nm = Numerics(n=N, dt=dt, t_end=T_END, eps_P=EPS_P, scheme=scheme)
     s = make_stepper(PARAMS, nm)
     st = s.initial_state()
+    s.step(s.step(st))  # compile (or load from numba's cache) outside the timing
     m = nm.n_steps
     stride = max(1, int(round(SAMPLE / dt)))
     om = np.empty(m // stride + 1)

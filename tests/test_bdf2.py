@@ -85,3 +85,27 @@ def test_resume_is_exact(tmp_path):
     for name in ("omega", "theta", "y_p", "z_p", "P_Q", "P_3", "tension_base"):
         np.testing.assert_array_equal(full.dataset[name].values, cont.dataset[name].values)
     np.testing.assert_array_equal(full.dataset.r.values, cont.dataset.r.values)
+
+
+def test_runs_as_plain_python_without_numba(monkeypatch, caplog):
+    # numba missing: the same kernels run uncompiled (slowly), with a one-time warning
+    import logging
+    import sys
+
+    p, nm = Params(E=1.5, mu=635, alpha=0.3), Numerics(n=11, dt=2e-2, t_end=1.0, eps_P=0.1, scheme="bdf2")
+    compiled = BDF2Stepper(p, nm)
+    a = compiled.initial_state()
+    for _ in range(3):
+        a = compiled.step(a)
+    monkeypatch.setitem(sys.modules, "numba", None)
+    for mod in ("_jit", "_paper_kernels", "_bdf2_kernels", "banded"):
+        monkeypatch.delitem(sys.modules, f"elastoquincke.numerics.{mod}", raising=False)
+    with caplog.at_level(logging.WARNING, logger="elastoquincke.numerics"):
+        plain = BDF2Stepper(p, nm)
+    assert plain.backend == "python"
+    assert any("plain Python" in r.getMessage() for r in caplog.records)
+    b = plain.initial_state()
+    for _ in range(3):
+        b = plain.step(b)
+    np.testing.assert_allclose(b.r, a.r, rtol=0, atol=1e-12)
+    assert b.omega == pytest.approx(a.omega, rel=1e-9, abs=1e-14)

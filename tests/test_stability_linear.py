@@ -74,9 +74,10 @@ def test_lone_sphere_gives_quincke_rate_exactly():
 
 def test_large_sphere_limit_approaches_quincke_rate():
     # with the filament the lone-sphere rate is only a limit: the filament's rotational drag relative to
-    # the sphere's is O(1/alpha), so |sigma - kappa(E^2-1)| ~ 0.09/alpha (measured 0.0092 at 10, 0.0009 at 100)
+    # the sphere's is O(1/alpha): |sigma - kappa(E^2-1)| ~ 0.09/alpha (measured 0.0092 at 10, 0.0009 at 100)
     qr = P635.kappa * (1.5**2 - 1)
-    errs = [abs(linear.stationary_spectrum(Params(E=1.5, mu=635, alpha=a), 21).sigma - qr) for a in (10.0, 100.0)]
+    errs = [abs(linear.stationary_spectrum(Params(E=1.5, mu=635, alpha=a), 21).sigma - qr)
+            for a in (10.0, 100.0)]
     assert errs[0] < 0.02 and errs[1] < 0.002
     assert errs[0] / errs[1] == pytest.approx(10.0, rel=0.15)  # first order in 1/alpha
 

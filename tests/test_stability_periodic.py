@@ -67,7 +67,8 @@ def test_shooting_reproduces_the_limit_cycle_of_a_long_simulation():
 
 
 def test_cli_stability_json():
-    r = CliRunner().invoke(main, ["stability", "--E", "1.5", "--alpha", "0.3", "--mu", "635", "--n", "51", "--json"])
+    r = CliRunner().invoke(main, ["stability", "--E", "1.5", "--alpha", "0.3", "--mu", "635", "--n", "51",
+                                  "--json"])
     assert r.exit_code == 0, r.output
     out = json.loads(r.output)
     # N = 51 value of the convergence table in docs/stability.md

@@ -30,7 +30,7 @@ def test_spinning_state_solves_the_corotating_dae(spin):
     dae = spin.dae
     # Newton converged: residual at the round-off floor of the 1/h^2 tension rows (T ~ 1e2)
     assert np.max(np.abs(dae.residual(spin.q))) < 1e-7
-    assert spin.omega == pytest.approx(0.45721, abs=2e-5)  # N = 41 value (N = 201: 0.53966, docs/stability.md)
+    assert spin.omega == pytest.approx(0.45721, abs=2e-5)  # N = 41 (N = 201: 0.53966, docs/stability.md)
     assert spin.stable  # leading eigenvalue -0.336 +- 0.515i at N = 41
     # dipole fixed in the lab frame at the Quincke value for this Omega (eqs. non-PQ/non-P3, lab frame)
     Py, Pz = spinning.quincke_dipole(P2000, spin.omega)

@@ -211,7 +211,7 @@ class Numerics:
     dt
         Time step Δt. With ``scheme="bdf2"`` any Δt is stable and the error is O(Δt²): at Ē = 1.5,
         μ̄ = 635, N = 201 the growth rate is 0.2 % off at Δt = 0.02 and 1 % at 0.04 (the default 5e-3
-        gives 0.015 %; benchmarks/work_precision.py). With the paper's lagged-tension scheme the
+        gives 0.013 %; benchmarks/work_precision.py). With the paper's lagged-tension scheme the
         penalty is stable only for roughly β_p·Δt ≲ 0.5, and the error is O(Δt) (6 % at 5e-3).
     t_end
         Final dimensionless time.

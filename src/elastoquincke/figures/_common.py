@@ -49,11 +49,13 @@ ALPHA = 0.3
 # Numerics of the full (paper) and the fast (seconds, for tests) versions. "single": one run shown in
 # detail (Figs. 3, 4, 5, 7a, 9); "sweep": many runs reduced to a summary (Figs. 6, 7, 8); "growth":
 # runs for the growth rate of the linear phase (Figs. 13, 14); "minimal": the two-rod model (Fig. 16).
+# The full version reproduces the paper with the paper's own method: its scheme (Appendix A), N = 201,
+# Δt = 5e-3, ε_P = 1e-3 — so the comparison includes the paper's discretisation error.
 _FULL = {
-    "single": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.05, shape_every=0.25),
-    "sweep": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0),
-    "sweep8": dict(n=201, dt=5e-3, t_end=3000.0, save_every=0.1, shape_every=10.0),
-    "growth": dict(n=201, dt=5e-3, t_end=1000.0, save_every=0.05, shape_every=10.0),
+    "single": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.05, shape_every=0.25, scheme="paper"),
+    "sweep": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0, scheme="paper"),
+    "sweep8": dict(n=201, dt=5e-3, t_end=3000.0, save_every=0.1, shape_every=10.0, scheme="paper"),
+    "growth": dict(n=201, dt=5e-3, t_end=1000.0, save_every=0.05, shape_every=10.0, scheme="paper"),
     "minimal": dict(t_end=8000.0, save_every=0.125),
 }
 _FAST = {

@@ -81,6 +81,13 @@ class BDF2Stepper:
         self._pk = _paper_kernels
         self.backend = "numba" if self._k.HAVE_NUMBA else "python"
         self._setup()
+        try:  # compile now (or load numba's on-disk cache), so that a failure is reported here
+            self.step(self.step(self.initial_state()))
+        except Exception as exc:
+            raise RuntimeError(
+                f"the bdf2 kernels failed ({type(exc).__name__}: {exc}); use scheme='paper' "
+                "(which falls back to NumPy) or repair the numba installation"
+            ) from exc
 
     def _setup(self) -> None:
         p, g = self.params, self.grid

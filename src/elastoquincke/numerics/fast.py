@@ -6,12 +6,13 @@ num_bc_s0_1, num_fix_tangent, BC_s1_r, num_force_free, num_torque_free_dis and n
 whole step is one numba kernel (:mod:`._paper_kernels`): tension solve by a tridiagonal sweep,
 assembly straight into row-band storage of the fixed sparsity pattern, and banded Gaussian
 elimination with partial pivoting that follows the actual fill (:mod:`.banded`). At N = 201 this is
-~20× cheaper than the NumPy/SciPy reference; see ``benchmarks/step_cost.py``.
+~20× cheaper than the NumPy/SciPy reference (24.6 against 507 µs per step); see
+``benchmarks/step_cost.py``.
 
 The trajectory agrees with ``PaperStepper`` to round-off amplified by the conditioning of the
-coupled system (about 1e-12 after 1000 steps at N = 201; ``tests/test_fast_stepper.py``), and a
-step depends on nothing but its :class:`~elastoquincke.numerics.stepper.State`, so checkpoint and
-resume are exact.
+coupled system (after 1000 steps at N = 201: 4e-10 in r, 1e-12 in Ω relative to the Quincke rate;
+``tests/test_fast_stepper.py``), and a step depends on nothing but its
+:class:`~elastoquincke.numerics.stepper.State`, so checkpoint and resume are exact.
 
 If numba cannot be imported, or compiling the kernels fails, :func:`load_kernels` returns None and
 :func:`elastoquincke.numerics.stepper.make_stepper` falls back to ``PaperStepper`` with a one-time
@@ -35,7 +36,10 @@ __all__ = ["FastPaperStepper", "load_kernels", "compile_time", "stencil_arrays"]
 _KERNELS = None
 _COMPILE_S: float | None = None
 _FAILED: str | None = None
-#: Pivoting threshold of the coupled solve: 1.0 is ordinary partial pivoting.
+#: Pivoting threshold of the coupled solve (:mod:`.banded`): 1.0 is ordinary partial pivoting (~400
+#: row swaps per step at N = 201, 25 µs for the elimination); 0.1 swaps only where a pivot is below a
+#: tenth of its column (8 swaps, 13 µs), with multipliers bounded by 10. Both agree with LAPACK's
+#: partial pivoting to round-off (tests/test_fast_stepper.py).
 PIVOT_TAU = 0.1
 
 

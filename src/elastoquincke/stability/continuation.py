@@ -203,7 +203,8 @@ def continue_branch(
         # fold: dp/ds changes sign
         if cur.tangent[-1] * new.tangent[-1] < 0:
             try:
-                hf = brentq(lambda hh: step_from(cur, hh)[0].tangent[-1], 0.0, h, xtol=1e-10 * max(1, h))
+                hf = brentq(lambda hh, c=cur: step_from(c, hh)[0].tangent[-1], 0.0, h,
+                            xtol=1e-10 * max(1, h))
                 fp = step_from(cur, hf)[0]
                 fp.info = monitor(fp.x, fp.p) if monitor else {}
                 fp.kind = "fold"
@@ -214,7 +215,7 @@ def continue_branch(
             ga, gb = event(cur.info), event(new.info)
             if np.isfinite(ga) and np.isfinite(gb) and ga * gb < 0:
                 try:
-                    he = brentq(lambda hh: event(monitor(*_xp(step_from(cur, hh)[0]))), 0.0, h,
+                    he = brentq(lambda hh, c=cur: event(monitor(*_xp(step_from(c, hh)[0]))), 0.0, h,
                                 xtol=1e-8 * max(1, h))
                     ep = step_from(cur, he)[0]
                     ep.info = monitor(ep.x, ep.p)

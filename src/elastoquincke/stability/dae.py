@@ -389,7 +389,8 @@ class CorotatingDAE(BaseDAE):
 
     # ---- conversions to/from the simulator's lab-frame state ----------------------------------------
     def from_lab(self, r, x_p, theta, P_Q, P_3, U, omega, tension) -> np.ndarray:
-        """Body-frame unknowns from a lab-frame state (e.g. a :class:`~elastoquincke.numerics.stepper.State`)."""
+        """Body-frame unknowns from a lab-frame state (e.g. of a
+        :class:`~elastoquincke.numerics.stepper.State`)."""
         c, s = math.cos(theta), math.sin(theta)
         Rt = np.array([[c, s], [-s, c]])  # R(θ)ᵀ
         rho = (np.asarray(r) - np.asarray(x_p)[None, :]) @ Rt.T

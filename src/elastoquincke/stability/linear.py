@@ -193,9 +193,9 @@ def track(J: sp.spmatrix, m: np.ndarray, sigma: complex, v: np.ndarray | None = 
 
     Without ``v`` a start vector comes from two steps of inverse iteration at the shift ``sigma``.
     Stops when the update of σ is below ``tol``·max(1, |σ|), or when it stagnates below 1e-6 (the
-    round-off floor: the fourth-difference rows cancel to relative accuracy ~1e-16/h⁴, which limits σ
-    to about 1e-9 at N = 201–401 and 3e-8 at N = 801, far below what μ̄_cri1 to 4–6 digits needs). Returns ``(σ, v)`` normalised with
-    wᴴv = 1 (w = the starting vector).
+    round-off floor: the fourth-difference rows cancel to relative accuracy ~1e-16/h⁴; the spread of σ
+    between start vectors is ~2e-10 at N = 201, ~3e-9 at N = 401 and ~5e-8 at N = 801, far below what
+    μ̄_cri1 to 4–6 digits needs). Returns ``(σ, v)`` normalised with wᴴv = 1 (w = the starting vector).
     """
     J = sp.csc_matrix(J, dtype=complex)
     M = sp.diags(m.astype(complex)).tocsc()
@@ -240,12 +240,17 @@ def _reduced_system(params: Params, n: int):
 
 
 def leading_eigenvalue(params: Params, n: int = DEFAULT_N, *, guess: complex | None = None,
-                       vector: np.ndarray | None = None, coarse_n: int = 41) -> tuple[complex, np.ndarray]:
+                       vector: np.ndarray | None = None, coarse_n: int = 41,
+                       frame: str = "corotating") -> tuple[complex, np.ndarray]:
     """Leading physical eigenvalue at grid ``n`` and its eigenvector, fast.
 
     Without a guess, the full spectrum at ``coarse_n`` points (cheap, dense) identifies the leading
     mode; Newton tracking then refines it at ``n`` (a coarse-grid eigenvalue is within a few per cent,
     see the N-convergence table of docs/stability.md). The returned σ has σ_i ≥ 0.
+
+    ``frame="corotating"`` (default) tracks in the formulation without neutral modes; ``"lab"`` in the
+    lab frame (the two differ only by the floating-point floor of the fourth differences, ~eps/h⁴
+    relative: 4e-6 at N = 201, 5e-5 at N = 401, where the lab frame is the cleaner of the two).
     """
     if not params.filament:
         spec = stationary_spectrum(params, n)
@@ -255,7 +260,14 @@ def leading_eigenvalue(params: Params, n: int = DEFAULT_N, *, guess: complex | N
         guess = spec.sigma
         if n == spec.n:
             return spec.sigma, spec.vector
-    J, m = _reduced_system(params, n)
+    if frame == "lab":
+        dae = LabDAE(params, n)
+        q = dae.equilibrium()
+        J, m = dae.jacobian(q), dae.mass_diagonal()
+        vector = vector if vector is not None and vector.size == dae.size else None
+    else:
+        J, m = _reduced_system(params, n)
+        vector = vector if vector is not None and vector.size == J.shape[0] else None
     try:
         sig, v = track(J, m, guess, vector)
     except RuntimeError:  # e.g. near a double (real/complex transition) eigenvalue: dense fallback

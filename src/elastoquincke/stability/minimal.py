@@ -49,8 +49,9 @@ def jacobian(z: np.ndarray, params: Params, rel: float = 1e-6) -> np.ndarray:
         h = rel * max(1.0, abs(z[k]))
         e = np.zeros(3)
         e[k] = h
-        J[:, k] = (8 * (_f(z + e, params) - _f(z - e, params)) - (_f(z + 2 * e, params) - _f(z - 2 * e, params))) / (
-            12 * h)
+        d1 = _f(z + e, params) - _f(z - e, params)
+        d2 = _f(z + 2 * e, params) - _f(z - 2 * e, params)
+        J[:, k] = (8 * d1 - d2) / (12 * h)
     return J
 
 
@@ -191,3 +192,39 @@ def periodic_branch(orbit: MinimalOrbit, mus) -> list[MinimalOrbit]:
             z0, T0 = out[-1].z, out[-1].period
         out.append(shoot(prm, z0, T0))
     return out
+
+
+def shoot_fixed_period(params: Params, z0: np.ndarray, T: float, tol: float = 1e-10,
+                       maxit: int = 30) -> MinimalOrbit:
+    """The periodic orbit of prescribed period T, solving for μ̆ instead (``params.mu`` is the guess).
+
+    Near a global bifurcation where T → ∞ at a finite μ̆ the period is the better parameter: μ̆(T)
+    converges while dμ̆/dT → 0. Phase condition P_y(0) = 0; unknowns (θ₁, P_z, μ̆) scaled."""
+    z = np.array(z0, float)
+    z[1] = 0.0
+    mu0 = params.mu
+    sc = np.array([1.0, max(1.0, abs(z[2])), max(1.0, abs(z[2]))])
+
+    def H(y):
+        prm = params.replace(mu=mu0 * math.exp(y[3]))
+        zz = y[:3] * sc
+        end = _flow(zz, T, prm).y[:, -1]
+        return np.concatenate([(end - zz) / sc, [zz[1] / sc[1]]])
+
+    y = np.concatenate([z / sc, [0.0]])
+    for _ in range(maxit):
+        r = H(y)
+        J = np.empty((4, 4))
+        for k in range(4):
+            h = 1e-7 * max(1.0, abs(y[k]))
+            e = np.zeros(4)
+            e[k] = h
+            J[:, k] = (H(y + e) - H(y - e)) / (2 * h)
+        dy = np.linalg.solve(J, -r)
+        if np.linalg.norm(dy) > 0.2:
+            dy *= 0.2 / np.linalg.norm(dy)
+        y = y + dy
+        if np.linalg.norm(dy) < tol * (1 + np.linalg.norm(y)):
+            break
+    prm = params.replace(mu=mu0 * math.exp(y[3]))
+    return shoot(prm, y[:3] * sc, T, tol=tol)

@@ -150,7 +150,7 @@ def newton_gmres(H, y0: np.ndarray, *, tol: float = 1e-9, maxit: int = 12, fd_ep
             return y, {"iterations": it - 1, "residual": rn, "evaluations": nev}
         counter = [0]
 
-        def mv(v, y=y, r=r):
+        def mv(v, y=y, r=r, counter=counter):
             counter[0] += 1
             nv = np.linalg.norm(v)
             if nv == 0:
@@ -228,16 +228,21 @@ def discrete_spinning(params: Params, n: int, z0: np.ndarray, dt: float = 5e-3, 
     rm = ReducedMap(params, n, dt)
     f = lambda z: rm.advance(z, 1, dt) - z  # noqa: E731
     z = np.array(z0, float)
-    for _ in range(maxit):
+    prev = math.inf
+    for it in range(maxit):
         r = f(z)
         J = _dense_jac(f, z, rm.scale)
         dz = np.linalg.solve(J, -r)
         z = z + dz
-        if np.linalg.norm(dz / rm.scale) < tol * (1 + np.linalg.norm(z / rm.scale)):
+        step = np.linalg.norm(dz / rm.scale)
+        if step < tol * (1 + np.linalg.norm(z / rm.scale)):
             break
-    else:
-        if np.linalg.norm(f(z) / rm.scale) > 1e-8:
-            raise RuntimeError("discrete spinning: Newton did not converge")
+        if it >= 2 and step > 0.5 * prev:  # stagnation at the round-off floor
+            break
+        prev = step
+    res = np.linalg.norm(f(z) / rm.scale)
+    if res > 1e-7:
+        raise RuntimeError(f"discrete spinning: Newton did not converge (|F| = {res:.2e})")
     J = _dense_jac(lambda x: rm.advance(x, 1, dt), z, rm.scale)
     lam = np.linalg.eigvals(J)
     lam = lam[np.argsort(-np.abs(lam))]
@@ -379,7 +384,8 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
     (z/scale, T/T_start, log μ̄/log-step) with a secant predictor, so that folds of cycles and the
     approach to a global bifurcation (T → ∞ at fixed μ̄) are followed. K is re-chosen (K = round(T/Δt₀))
     at each point; after a step that converged in ≤ 2 Newton iterations the next secant step is
-    ``grow`` times longer (``ds_max`` caps it). Stops past ``mu_stop``, when T exceeds ``period_max``, or after ``max_steps``.
+    ``grow`` times longer (``ds_max`` caps it). Stops past ``mu_stop``, when T exceeds ``period_max``,
+    or after ``max_steps``.
     """
     p_scale = abs(math.log((start.params.mu + dmu) / start.params.mu))
     T_scale = start.period
@@ -400,7 +406,7 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
         rm = ReducedMap(b.params, b.n, b.dt0)
         s = rm.scale
 
-        def vec(o):
+        def vec(o, s=s):
             return np.concatenate([o.z / s, [o.period / T_scale, math.log(o.params.mu) / p_scale]])
 
         ya, yb = vec(a), vec(b)
@@ -419,7 +425,7 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
         fr /= np.linalg.norm(fr)
         base_params = b.params
 
-        def H(y, K=K, zr=zr, fr=fr, y_pred=y_pred, tau=tau, base_params=base_params):
+        def H(y, K=K, zr=zr, fr=fr, y_pred=y_pred, tau=tau, base_params=base_params, s=s, b=b):
             if not np.all(np.isfinite(y)) or abs(y[-1] * p_scale) > 50:
                 return np.full(y.size, np.nan)
             z = y[:-2] * s
@@ -435,7 +441,7 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
         except RuntimeError:
             # retry with half the step
             y_pred = yb + 0.5 * d
-            y, info = newton_gmres(lambda yy: H(yy, y_pred=y_pred), y_pred, tol=tol, verbose=verbose)
+            y, info = newton_gmres(lambda yy, yp=y_pred: H(yy, y_pred=yp), y_pred, tol=tol, verbose=verbose)
         last_iterations = info["iterations"]
         z, T, mu = y[:-2] * s, y[-2] * T_scale, math.exp(y[-1] * p_scale)
         p = base_params.replace(mu=mu)

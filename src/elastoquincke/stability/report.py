@@ -1,6 +1,6 @@
 """Reproduce the tables and figures of docs/stability.md: ``python -m elastoquincke.stability.report
 <what> [--out DIR]`` with <what> one of ``critical``, ``convergence``, ``sigma``, ``spinning``,
-``fig13``.
+``fig13``, ``fig14``.
 
 Each prints a Markdown table (and writes a PNG for ``fig13``) with the wall time of every point.
 """
@@ -17,7 +17,8 @@ import numpy as np
 from ..params import Numerics, Params
 from . import linear, spinning, stepmap
 
-__all__ = ["critical_table", "convergence_table", "sigma_table", "spinning_table", "fig13", "simulated_rate"]
+__all__ = ["critical_table", "convergence_table", "sigma_table", "spinning_table", "fig13", "fig14",
+           "simulated_rate"]
 
 
 def _md(rows: list[dict], fmt: dict | None = None) -> str:
@@ -65,11 +66,13 @@ def critical_table(alphas=(0.2, 0.3, 0.4, 0.5), Es=(1.1, 1.2, 1.3, 1.4, 1.5, 1.6
 
 
 def convergence_table(E=1.5, alpha=0.3, mu=635.0, ns=(51, 101, 201, 401, 801)) -> list[dict]:
+    """Leading σ versus N (lab frame) with the wall time of each point."""
     rows = []
     for n in ns:
         t0 = time.perf_counter()
-        sig, _ = linear.leading_eigenvalue(Params(E=E, mu=mu, alpha=alpha), n)
-        rows.append({"N": n, "sigma_r": sig.real, "sigma_i": abs(sig.imag), "period": 2 * math.pi / abs(sig.imag),
+        sig, _ = linear.leading_eigenvalue(Params(E=E, mu=mu, alpha=alpha), n, frame="lab")
+        rows.append({"N": n, "sigma_r": sig.real, "sigma_i": abs(sig.imag),
+                     "period": 2 * math.pi / abs(sig.imag),
                      "wall [s]": time.perf_counter() - t0})
     return rows
 
@@ -176,7 +179,8 @@ def spinning_table(mu=2000.0, E=1.5, alpha=0.3, ns=(51, 101, 201, 401)) -> list[
     guess = None
     for n in ns:
         t0 = time.perf_counter()
-        st = spinning.solve_spinning(Params(E=E, mu=mu, alpha=alpha), n, guess=None if guess is None else guess.q,
+        st = spinning.solve_spinning(Params(E=E, mu=mu, alpha=alpha), n,
+                                     guess=None if guess is None else guess.q,
                                      guess_n=None if guess is None else guess.n)
         guess = st
         rows.append({"N": n, "Omega": st.omega, "speed |u|": st.speed, "radius": st.radius,
@@ -240,9 +244,40 @@ def fig13(path, E_values=(1.15, 1.5), alpha=0.3, n=201, sim_points: dict | None 
     plt.close(fig)
 
 
+def fig14(path, alphas=(0.2, 0.3, 0.4, 0.5), Es=None, n: int = 201):
+    """μ̄_cri1 versus Ē for each α (like Fig. 14): exact (filled) and leading-order LSA (hollow)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    Es = np.arange(1.1, 1.7001, 0.05) if Es is None else np.asarray(Es)
+    try:
+        from ..theory import dispersion
+    except ImportError:
+        dispersion = None
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    marks = dict(zip(alphas, "osD^v<>"))
+    for a in alphas:
+        ex = [linear.critical_mu(float(E), a, n) for E in Es]
+        line, = ax.plot(Es, ex, "-" + marks[a], label=rf"exact, $\alpha$={a}")
+        if dispersion is not None:
+            ls = [dispersion.critical_mu(float(E), a, "leading-order") for E in Es]
+            ax.plot(Es, ls, ":" + marks[a], mfc="none", color=line.get_color(),
+                    label=rf"LSA eq. hsig, $\alpha$={a}")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\bar E$")
+    ax.set_ylabel(r"$\bar\mu_{cri1}$")
+    ax.set_title(f"onset of self-oscillation (exact: N = {n})")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("what", choices=["critical", "convergence", "sigma", "spinning", "fig13"])
+    ap.add_argument("what", choices=["critical", "convergence", "sigma", "spinning", "fig13", "fig14"])
     ap.add_argument("--out", default=".")
     ap.add_argument("--no-sim", action="store_true")
     args = ap.parse_args(argv)
@@ -262,6 +297,8 @@ def main(argv=None):
             si = f.get("sigma_i", 2 * math.pi / f["period"] if math.isfinite(f["period"]) else math.nan)
             fits.append((E, mu, f["sigma_r"], si))
         fig13(out / "stability_fig13.png", sim_fits=fits)
+    elif args.what == "fig14":
+        fig14(out / "stability_fig14.png")
 
 
 if __name__ == "__main__":
