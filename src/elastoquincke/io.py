@@ -16,7 +16,6 @@ Records are buffered in memory and flushed to disk at every checkpoint, so memor
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 from typing import Any
@@ -530,6 +529,3 @@ def _dataset_from_parts(pieces: list[dict[str, Any]]) -> xr.Dataset:
                       np.concatenate([p["shapes"] for p in pieces], axis=0), _meta("r"))
     return xr.Dataset(vars_, coords=coords, attrs=dict(pieces[-1]["attrs"]))
 
-
-def finite_or_nan(x: float) -> float:
-    return x if math.isfinite(x) else float("nan")

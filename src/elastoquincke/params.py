@@ -187,7 +187,7 @@ class Params:
         """Spin rate of a lone sphere Ω_QR = κ√(Ē²−1) (eq. non_omega_QR); 0 below threshold."""
         return self.kappa * math.sqrt(self.E**2 - 1.0) if self.E > 1.0 else 0.0
 
-    def replace(self, **changes: Any) -> "Params":
+    def replace(self, **changes: Any) -> Params:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
@@ -290,7 +290,7 @@ class Numerics:
         """Number of time steps to reach t_end."""
         return int(round(self.t_end / self.dt))
 
-    def replace(self, **changes: Any) -> "Numerics":
+    def replace(self, **changes: Any) -> Numerics:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -351,10 +351,10 @@ def split_overrides(
             numerics[key] = value
         else:
             raise ParameterError(f"unknown parameter {key!r}")
-    return _build(Params, params, f"[params] of {where}"), _build(Numerics, numerics, f"[numerics] of {where}")
+    return (
+        _build(Params, params, f"[params] of {where}"),
+        _build(Numerics, numerics, f"[numerics] of {where}"),
+    )
 
-
-def _field_names(cls) -> list[str]:
-    return [f.name for f in dataclasses.fields(cls)]
 
 

@@ -70,7 +70,7 @@ class State:
     #: and at the start
     history: np.ndarray | None = None
 
-    def copy(self) -> "State":
+    def copy(self) -> State:
         return replace(
             self,
             x_p=self.x_p.copy(),
