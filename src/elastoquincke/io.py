@@ -118,8 +118,8 @@ class _Buffer:
         return arr
 
 
-class MemoryWriter:
-    """Keeps a run in memory and builds the :class:`xarray.Dataset` at the end."""
+class _Writer:
+    """What both writers share: the buffered records and shapes of a run."""
 
     def __init__(self, params: Params, numerics: Numerics, model: str, s: np.ndarray | None):
         self.attrs = run_attrs(params, numerics, model)
@@ -129,7 +129,6 @@ class MemoryWriter:
         self.shape_t: list[float] = []
         self.shapes: list[np.ndarray] = []
         self.s = s
-        self.state = None
 
     def append(self, values: dict[str, float]) -> None:
         self.series.add(values)
@@ -138,28 +137,29 @@ class MemoryWriter:
         self.shape_t.append(t)
         self.shapes.append(np.array(r, dtype=float))
 
+
+class MemoryWriter(_Writer):
+    """Keeps a run in memory and builds the :class:`xarray.Dataset` at the end."""
+
+    state = None
+
     def checkpoint(self, state, *, force: bool = False) -> None:
         self.state = state.copy()
 
     def finish(self, status: str, message: str) -> xr.Dataset:
         self.attrs.update(status=status, message=message)
-        data = self.series.take()
-        coords = {"t": ("t", data[:, 0], _meta("t"))}
-        vars_ = {k: ("t", data[:, i + 1], _meta(k)) for i, k in enumerate(self.names[1:])}
+        piece = {"names": self.names, "series": self.series.take(), "attrs": self.attrs}
         if self.s is not None:
-            coords["t_shape"] = ("t_shape", np.array(self.shape_t), _meta("t_shape"))
-            coords["s"] = ("s", self.s, _meta("s"))
-            coords["component"] = ("component", np.array(["y", "z"]))
-            shp = np.array(self.shapes).reshape(-1, self.s.size, 2)
-            vars_["r"] = (("t_shape", "s", "component"), shp, _meta("r"))
-        return xr.Dataset(vars_, coords=coords, attrs=self.attrs)
+            piece.update(s=self.s, shape_t=np.array(self.shape_t, dtype=float),
+                         shapes=np.array(self.shapes, dtype=float).reshape(-1, self.s.size, 2))
+        return _dataset_from_parts([piece])
 
 
 def _meta(name: str) -> dict[str, str]:
     return {"units": "1", "long_name": VARIABLES[name]}
 
 
-class NetCDFWriter:
+class NetCDFWriter(_Writer):
     """Streams a run to disk as atomic part files, merged into one netCDF file at the end.
 
     While the run goes, records are buffered in memory and, at a checkpoint at most every
@@ -189,17 +189,11 @@ class NetCDFWriter:
         import shutil
         import time
 
+        super().__init__(params, numerics, model, s)
         self._time = time.perf_counter
         self.path = Path(path)
         self.parts = parts_dir(self.path)
-        self.model = model
-        self.names = ["t"] + series_names(model)
-        self.series = _Buffer(self.names)
-        self.shape_t: list[float] = []
-        self.shapes: list[np.ndarray] = []
-        self.s = s
         self.checkpoint_every = float(checkpoint_every)
-        self.attrs = run_attrs(params, numerics, model)
         if mode == "w":
             self.path.parent.mkdir(parents=True, exist_ok=True)
             if self.parts.exists():
@@ -221,13 +215,6 @@ class NetCDFWriter:
             raise ValueError(f"mode must be 'w' or 'a', got {mode!r}")
         self.attrs["status"] = "running"
         self._last_part = -np.inf
-
-    def append(self, values: dict[str, float]) -> None:
-        self.series.add(values)
-
-    def append_shape(self, t: float, r: np.ndarray) -> None:
-        self.shape_t.append(t)
-        self.shapes.append(np.array(r, dtype=float))
 
     def checkpoint(self, state, *, force: bool = False) -> None:
         """Write a part (records so far + the exact state) if ``checkpoint_every`` seconds have passed."""

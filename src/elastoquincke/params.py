@@ -313,12 +313,8 @@ def _build(cls, values: dict[str, Any], where: str):
         raise ParameterError(f"{where}: {exc}") from None
 
 
-def load_toml(path: str | Path, **overrides: Any) -> tuple[Params, Numerics]:
-    """Read ``[params]`` and ``[numerics]`` from a TOML file.
-
-    Keyword ``overrides`` (e.g. from CLI flags) replace file values; a key belongs to whichever of the
-    two objects has a field of that name. Unknown sections or keys raise :class:`ParameterError`.
-    """
+def read_toml_sections(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``[params]`` and ``[numerics]`` tables of a TOML file (unknown sections are an error)."""
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
@@ -331,7 +327,17 @@ def load_toml(path: str | Path, **overrides: Any) -> tuple[Params, Numerics]:
         raise ParameterError(
             f"unknown section(s) {', '.join(unknown)} in {path}; allowed: [params], [numerics]"
         )
-    return split_overrides(data.get("params", {}), data.get("numerics", {}), overrides, where=str(path))
+    return dict(data.get("params", {})), dict(data.get("numerics", {}))
+
+
+def load_toml(path: str | Path, **overrides: Any) -> tuple[Params, Numerics]:
+    """Read ``[params]`` and ``[numerics]`` from a TOML file.
+
+    Keyword ``overrides`` (e.g. from CLI flags) replace file values; a key belongs to whichever of the
+    two objects has a field of that name. Unknown sections or keys raise :class:`ParameterError`.
+    """
+    params, numerics = read_toml_sections(path)
+    return split_overrides(params, numerics, overrides, where=str(path))
 
 
 def split_overrides(

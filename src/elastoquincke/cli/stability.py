@@ -155,7 +155,7 @@ def continue_command(E, alpha, mu, branch, n, dt, points, mu_start, sim_points, 
         if not math.isfinite(mu_c):
             raise ParameterError("no Hopf point (mu_cri1) for these E, alpha: no periodic branch")
         m0 = mu_start if mu_start is not None else 1.15 * mu_c
-        res = diagram.periodic_rows(E_v, a_v, m0, mu_hi, n, dt, **kw)
+        res = diagram.periodic_rows(E_v, a_v, m0, mu_hi, n, dt, mu_low=max(mu_lo, mu_c), **kw)
         results["periodic"] = res
         rows = res["rows"]
         summary["periodic_points"] = len(rows)

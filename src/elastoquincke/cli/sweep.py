@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import signal
 import sys
-import tomllib
 from pathlib import Path
 
 import click
 
-from ..params import ParameterError
+from ..params import ParameterError, read_toml_sections
 from ._app import echo_json, echo_table, main, parse_values
 
 #: (flag, name, help) of every parameter; each takes a value, a list a,b,c or a range start:stop:step.
@@ -99,19 +98,8 @@ def axes_from_flags(flags: dict, *, single: tuple[str, ...] = ()) -> dict:
 def _config_base(config: str | None) -> dict:
     if not config:
         return {}
-    path = Path(config)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ParameterError(f"config file {path} does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"config file {path} is not valid TOML: {exc}") from None
-    unknown = sorted(set(data) - {"params", "numerics"})
-    if unknown:
-        raise ParameterError(
-            f"unknown section(s) {', '.join(unknown)} in {path}; allowed: [params], [numerics]"
-        )
-    return {**data.get("params", {}), **data.get("numerics", {})}
+    params, numerics = read_toml_sections(config)
+    return {**params, **numerics}
 
 
 def _sigterm_as_interrupt() -> None:

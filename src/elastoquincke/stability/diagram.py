@@ -92,9 +92,10 @@ def simulate_point(E: float, alpha: float, mu: float, n: int = 101, dt: float = 
 
 def periodic_rows(E: float, alpha: float, mu_start: float, mu_stop: float, n: int = 51, dt: float = 5e-3,
                   *, dmu: float = 20.0, max_steps: int = 25, t_spin_up: float = 800.0, verbose=False,
-                  **kw) -> dict:
-    """The periodic branch: a simulation at ``mu_start`` to its cycle, shooting, continuation to
-    ``mu_stop`` (either direction)."""
+                  mu_low: float | None = None, **kw) -> dict:
+    """The periodic branch: a simulation at ``mu_start`` to its cycle, shooting, continuation up to
+    ``mu_stop`` and, with ``mu_low``, down towards it (small first step, growing secant steps; stops
+    when the Ω amplitude falls below 0.02, i.e. close to the Hopf point)."""
     sim = simulate_point(E, alpha, mu_start, n, dt, t_spin_up, **kw)
     if sim["regime"] != "oscillating":
         return {"rows": [], "reason": f"simulation at mu={mu_start:g} is {sim['regime']}"}
@@ -103,6 +104,25 @@ def periodic_rows(E: float, alpha: float, mu_start: float, mu_stop: float, n: in
     z0 = rm.from_state(sim["state"])
     orb = periodic.shoot(p, n, z0, sim["period"], dt, multipliers=4, verbose=verbose)
     orbits = periodic.periodic_branch(orb, mu_stop, dmu=dmu, max_steps=max_steps, verbose=verbose)
+    if mu_low is not None:
+        down_seen: list = []
+
+        class _Small(Exception):
+            pass
+
+        def near_hopf(o):
+            if o.omega_amplitude < 0.02:
+                raise _Small
+
+        down = []
+        try:
+            down = periodic.periodic_branch(orb, mu_low, dmu=0.002 * mu_start, max_steps=max_steps, grow=1.3,
+                                            verbose=verbose, callback=lambda o: (down_seen.append(o),
+                                                                                 near_hopf(o)))
+        except (_Small, RuntimeError):
+            down = down_seen
+        down = [o for o in down if o is not orb]
+        orbits = list(reversed(down)) + orbits
     rows = []
     for o in orbits:
         nontriv = periodic._nontrivial(o.multipliers) if o.multipliers is not None else np.array([])

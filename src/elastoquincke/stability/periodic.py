@@ -392,11 +392,19 @@ def periodic_branch(start: PeriodicOrbit, mu_stop: float, *, dmu: float = 20.0, 
     direction = 1.0 if mu_stop > start.params.mu else -1.0
     if previous is not None:  # resume: secant from (previous, start)
         orbits = [previous, start]
-    else:  # first step: natural parameter
+    else:  # first step: natural parameter (halved up to four times if Newton fails)
         orbits = [start]
-        mu1 = start.params.mu + direction * abs(dmu)
-        nxt = shoot(start.params.replace(mu=mu1), start.n, start.z, start.period, start.dt0, tol=tol,
-                    multipliers=multipliers, verbose=verbose)
+        step = abs(dmu)
+        for attempt in range(5):
+            mu1 = start.params.mu + direction * step
+            try:
+                nxt = shoot(start.params.replace(mu=mu1), start.n, start.z, start.period, start.dt0, tol=tol,
+                            multipliers=multipliers, verbose=verbose)
+                break
+            except RuntimeError:
+                if attempt == 4:
+                    raise
+                step *= 0.5
         orbits.append(nxt)
         if callback:
             callback(nxt)
