@@ -89,3 +89,15 @@ def test_blown_up_run_exit_code_3(tmp_path):
     assert res.exit_code == 3
     assert "beta_p*dt" in res.output
     assert open_run(tmp_path / "b.nc").attrs["status"] == "blown_up"
+
+
+def test_demo_command_writes_result_figure_and_summary(tmp_path, monkeypatch):
+    # The README's main job, shortened (t_end) so that the test stays fast; the real demo runs to 500.
+    from elastoquincke.cli import run as run_module
+
+    monkeypatch.setitem(run_module.DEMO, "t_end", 5.0)
+    res = CliRunner().invoke(main, ["demo", "--out", str(tmp_path / "d"), "--no-progress"])
+    assert res.exit_code == 0, res.output
+    for name in ("demo.nc", "demo.png", "summary.json"):
+        assert (tmp_path / "d" / name).stat().st_size > 0
+    assert json.loads((tmp_path / "d" / "summary.json").read_text())["status"] == "completed"

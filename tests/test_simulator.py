@@ -182,3 +182,14 @@ def test_collapse_is_reported_and_data_kept():
     ds = r.dataset
     assert ds.t.size > 1 and np.all(np.isfinite(ds.omega.values))
     assert np.all(ds.inextensibility_error.values <= 0.05)
+
+
+@pytest.mark.slow
+def test_mu825_swims_near_the_papers_optimum():
+    r = simulate(Params(E=E, mu=825, alpha=ALPHA), Numerics(n=101, dt=5e-3, t_end=500, eps_P=0.05))
+    s = r.summary()
+    # Fig. 7b: the swimming speed peaks at 𝒰_opt ≈ 6e-3 near μ̄_opt ≈ 825 (Ē = 1.5). Measured here
+    # (N = 101): oscillating, Ω amplitude 0.324, period 29.6, 𝒰 = 5.64e-3; 20% allows the N = 101 error
+    # and the reading of the paper's figure.
+    assert s["regime"] == "oscillating"
+    assert s["swim_speed"] == pytest.approx(6e-3, rel=0.2)
