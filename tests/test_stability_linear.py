@@ -117,7 +117,7 @@ def test_critical_mu_and_its_convergence():
     # sigma_r = 0 at mu_cri1 (root-finder tolerance 1e-7 relative in mu: |sigma_r| < 1e-8)
     assert abs(sig.real) < 1e-8
     assert info["wall_s"] < 10.0
-    # between 51 and 201 points mu_cri1 moves by < 1 % (docs/stability.md: 626.4, 624.3, 623.75)
+    # between 51 and 201 points mu_cri1 moves by < 1 % (docs/stability.md: 625.26, 624.06, 623.75)
     mu201 = linear.critical_mu(1.5, 0.3, 201)
     assert mu201 == pytest.approx(623.75, abs=0.05)  # N = 201 value of docs/stability.md
     assert abs(mu51 - mu201) / mu201 < 0.01

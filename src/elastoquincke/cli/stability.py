@@ -73,7 +73,8 @@ def stability_command(E, alpha, mu, n, frame, n_spec, eps, R, S, as_json):
             spec = linear.stationary_spectrum(p, n, frame=frame)
             row = spec.to_dict()
             if n_spec:
-                row["spectrum"] = [[float(z.real), float(z.imag)] for z in spec.physical[:n_spec]]
+                lead = [spec.sigma, *spec._others(n_spec - 1)]
+                row["spectrum"] = [[float(z.real), float(z.imag)] for z in lead]
         else:
             import time
 

@@ -205,6 +205,15 @@ def plot_diagram(ds, path, title: str | None = None) -> None:
             ax.plot(mu[k : k + 2], om[k : k + 2], ls, color=colours[name],
                     label=labels[name] if first else None, lw=1.6)
             first = False
+    if "periodic_mu" in ds and "mu_cri1" in ds.attrs:
+        # supercritical Hopf: amplitude ∝ sqrt(μ − μ_cri1) between μ_cri1 and the first computed cycle
+        mu_p = ds["periodic_mu"].values
+        k = int(np.argmin(mu_p))
+        mc, m0, a0 = ds.attrs["mu_cri1"], mu_p[k], ds["periodic_omega"].values[k]
+        if m0 > mc:
+            mm = np.linspace(mc, m0, 40)
+            ax.plot(mm, a0 * np.sqrt((mm - mc) / (m0 - mc)), ":", color=colours["periodic"], lw=1.2,
+                    label=r"$\propto(\bar\mu-\bar\mu_{cri1})^{1/2}$ to the Hopf point")
     if "simulation_mu" in ds:
         reg = ds["simulation_regime"].values
         mk = {"stationary": "s", "oscillating": "^", "spinning": "D"}
@@ -213,11 +222,12 @@ def plot_diagram(ds, path, title: str | None = None) -> None:
             if np.any(sel):
                 ax.plot(ds["simulation_mu"].values[sel], ds["simulation_omega"].values[sel], mk[r],
                         mfc="none", color="tab:green", label=f"simulation ({r})")
-    for key, lab in (("mu_cri1", r"$\bar\mu_{cri1}$"), ("mu_fold_spinning", r"fold $\bar\mu_{sn}$")):
+    top = ax.get_ylim()[1]
+    for key, lab in (("mu_cri1", r"Hopf $\bar\mu_{cri1}$"), ("mu_fold_spinning", r"fold $\bar\mu_{sn}$")):
         if key in ds.attrs:
             ax.axvline(ds.attrs[key], color="0.6", lw=0.8, ls=":")
-            ax.text(ds.attrs[key], ax.get_ylim()[1] * 0.97, lab, rotation=90, va="top", ha="right",
-                    fontsize=8, color="0.4")
+            ax.text(ds.attrs[key], 0.12 * top, lab, rotation=90, va="center", ha="right", fontsize=8,
+                    color="0.4")
     ax.set_xscale("log")
     ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"$\Omega_{amp}$ (periodic), $|\Omega|$ (spinning)")

@@ -115,6 +115,17 @@ class Spectrum:
     def sigma_i(self) -> float:
         return float(abs(self.sigma.imag))
 
+    def _others(self, k: int) -> list[complex]:
+        """The next k eigenvalues after σ (one of each conjugate pair, σ_i ≥ 0)."""
+        out = []
+        for z in self.physical:
+            if abs(z - self.sigma) < 1e-12 * max(1.0, abs(z)) or z.imag < 0:
+                continue
+            out.append(complex(z))
+            if len(out) == k:
+                break
+        return out
+
     def to_dict(self) -> dict:
         return {
             "E": self.params.E,
@@ -127,7 +138,7 @@ class Spectrum:
             "period": 2 * math.pi / self.sigma_i if self.sigma_i > 0 else math.inf,
             "neutral_max_abs": float(np.max(np.abs(self.neutral))) if self.neutral.size else None,
             "neutral_alignment": self.neutral_alignment,
-            "next": [[float(z.real), float(z.imag)] for z in self.physical[1:6]],
+            "next": [[float(z.real), float(z.imag)] for z in self._others(5)],
             "wall_s": self.wall_s,
         }
 

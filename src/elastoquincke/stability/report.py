@@ -18,7 +18,7 @@ from ..params import Numerics, Params
 from . import linear, spinning, stepmap
 
 __all__ = ["critical_table", "convergence_table", "sigma_table", "spinning_table", "fig13", "fig14",
-           "simulated_rate"]
+           "period_figure", "simulated_rate"]
 
 
 def _md(rows: list[dict], fmt: dict | None = None) -> str:
@@ -270,6 +270,53 @@ def fig14(path, alphas=(0.2, 0.3, 0.4, 0.5), Es=None, n: int = 201):
     ax.set_ylabel(r"$\bar\mu_{cri1}$")
     ax.set_title(f"onset of self-oscillation (exact: N = {n})")
     ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def period_figure(path, full, mu_sn, A_pred=None, full201=None, mu_sn201=None, minimal=None, mu_h=None,
+                  lam_u=None):
+    """How the oscillating branch ends: period T of the limit cycle versus the distance to the end.
+
+    Left: full model, log-log T against μ̄_sn − μ̄ (SNIC: T ≈ 2π/√(ab(μ̄_sn − μ̄)), slope −1/2; ``A_pred``
+    = 2π/√(ab) from the normal form of the spinning fold). Right: minimal model, T against
+    log(μ̆_h − μ̆) (heteroclinic cycle through the two saddle spinning states: slope −2/λ_u).
+    ``full``, ``full201``, ``minimal``: pairs of arrays (μ, T)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2 if minimal is not None else 1, figsize=(10, 4), squeeze=False)
+    ax = axes[0, 0]
+    mu, T = map(np.asarray, full)
+    ax.loglog(mu_sn - mu, T, "o", mfc="none", label=f"periodic orbits, N = 51 (μ_sn = {mu_sn:.2f})")
+    if A_pred is not None:
+        d = np.geomspace((mu_sn - mu).min(), (mu_sn - mu).max(), 50)
+        ax.loglog(d, A_pred / np.sqrt(d), "k--", lw=1,
+                  label=r"$2\pi/\sqrt{ab(\bar\mu_{sn}-\bar\mu)}$ (normal form)")
+    if full201 is not None:
+        m2, T2 = map(np.asarray, full201)
+        ax.loglog(mu_sn201 - m2, T2, "s", ms=5, label=f"simulations, N = 201 (μ* = {mu_sn201:.2f})")
+    ax.set_xlabel(r"$\bar\mu_{sn} - \bar\mu$")
+    ax.set_ylabel("period T")
+    ax.set_title("full model: saddle-node on the cycle (SNIC)")
+    ax.legend(fontsize=7)
+    if minimal is not None:
+        ax = axes[0, 1]
+        m3, T3 = map(np.asarray, minimal)
+        x = np.log(mu_h - m3)
+        ax.plot(x, T3, "o", mfc="none", label=f"minimal model (μ̆_h = {mu_h:.1f})")
+        if lam_u is not None:
+            b = np.mean(T3[-3:] + 2 / lam_u * x[-3:])
+            xx = np.linspace(x.min(), x.max(), 20)
+            ax.plot(xx, -2 / lam_u * xx + b, "k--", lw=1,
+                    label=r"slope $-2/\lambda_u$ (saddle spinning state)")
+        ax.set_xlabel(r"$\log(\breve\mu_h - \breve\mu)$")
+        ax.set_ylabel("period T")
+        ax.set_title("minimal model: heteroclinic cycle")
+        ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=130)
     plt.close(fig)
