@@ -371,14 +371,21 @@ def register_critical_model(name: str, fn: CriticalFn) -> None:
     CRITICAL_MODELS[name] = fn
 
 
+#: models registered by modules outside theory/, imported on first request (keeps this import light)
+_LAZY_MODELS = {"exact": "elastoquincke.stability.linear"}
+
+
 def critical_model(name: str) -> CriticalFn:
     """The registered μ̄_cri1 function ``name``; ParameterError listing the known names otherwise."""
+    if name not in CRITICAL_MODELS and name in _LAZY_MODELS:
+        import importlib
+
+        importlib.import_module(_LAZY_MODELS[name])  # registers itself on import
     try:
         return CRITICAL_MODELS[name]
     except KeyError:
-        raise ParameterError(
-            f"model must be one of {', '.join(CRITICAL_MODELS)}, got {name!r}"
-        ) from None
+        known = sorted(set(CRITICAL_MODELS) | set(_LAZY_MODELS))
+        raise ParameterError(f"model must be one of {', '.join(known)}, got {name!r}") from None
 
 
 def _lsa_critical(model: str) -> CriticalFn:
