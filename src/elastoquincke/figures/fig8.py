@@ -56,9 +56,12 @@ def make(out_dir, ctx) -> FigureOutput:
                 ecs.append("—")
                 continue
             Ec = 0.5 * (lo["E"] + hi["E"])
+            # Ē_cri1 on the axis (the cycle is born with zero amplitude); Ē_cri2 at the amplitude of the
+            # last oscillating run below it, where the branch jumps
+            y_lo = float(lo.get("omega_amplitude", np.nan))
             ax.plot(
                 [Ec],
-                [0.0 if name == "E_cri1" else float(np.nanmax(amp)) if ok.any() else 0.0],
+                [0.0 if name == "E_cri1" or not np.isfinite(y_lo) else y_lo],
                 mark,
                 color=mcol,
                 ms=13,
