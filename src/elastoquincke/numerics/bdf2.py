@@ -40,10 +40,9 @@ import importlib
 import numpy as np
 
 from ..params import Numerics, Params
-from ..physics import quincke
 from ._jit import warn_once
 from .banded import pattern_extents
-from .fast import stencil_arrays
+from .fast import compiled_diagnostics, stencil_arrays
 from .fd import Grid
 from .stepper import N_PARTICLE, PaperStepper, State, _tangent
 
@@ -161,12 +160,4 @@ class BDF2Stepper:
 
     def diagnostics(self, st: State) -> dict[str, float]:
         """Torques on the particle (with θ̌ = 2θ^k − θ^{k−1}), base tension, inextensibility error."""
-        p = self.params
-        el, err = self._pk.paper_diagnostics(st.r, self._SS, self._SW, st.theta_check, p.alpha)
-        return {
-            "torque_elastic": el,
-            "torque_electric": quincke.electric_torque(p, st.theta_check, st.P_Q, st.P_3),
-            "torque_hydro": -p.eta * st.omega,
-            "tension_base": float(st.tension[0]),
-            "inextensibility_error": err,
-        }
+        return compiled_diagnostics(self._pk, self.params, st, self._SS, self._SW)

@@ -207,12 +207,17 @@ class FastPaperStepper(PaperStepper):
 
     def diagnostics(self, st: State) -> dict[str, float]:
         """As :meth:`PaperStepper.diagnostics`, in one compiled pass over the filament."""
-        p = self.params
-        el, err = self._k.paper_diagnostics(st.r, self._SS, self._SW, st.theta_check, p.alpha)
-        return {
-            "torque_elastic": el,
-            "torque_electric": quincke.electric_torque(p, st.theta_check, st.P_Q, st.P_3),
-            "torque_hydro": -p.eta * st.omega,
-            "tension_base": float(st.tension[0]),
-            "inextensibility_error": err,
-        }
+        return compiled_diagnostics(self._k, self.params, st, self._SS, self._SW)
+
+
+def compiled_diagnostics(kernels, params: Params, st: State, SS, SW) -> dict[str, float]:
+    """Torques on the particle (θ̌ of the step), base tension and inextensibility error of a state,
+    with the compiled kernel ``paper_diagnostics`` (shared by the paper and BDF2 steppers)."""
+    el, err = kernels.paper_diagnostics(st.r, SS, SW, st.theta_check, params.alpha)
+    return {
+        "torque_elastic": el,
+        "torque_electric": quincke.electric_torque(params, st.theta_check, st.P_Q, st.P_3),
+        "torque_hydro": -params.eta * st.omega,
+        "tension_base": float(st.tension[0]),
+        "inextensibility_error": err,
+    }
