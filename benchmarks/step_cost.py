@@ -1,6 +1,6 @@
 """Cost of one time step: the straightforward NumPy/SciPy step against the compiled fast path.
 
-Baseline: :class:`elastoquincke.numerics.stepper.PaperStepper` — the paper's scheme (Appendix A)
+Baseline: :class:`elastoquincke.numerics.paper_numpy.PaperStepper` — the paper's scheme (Appendix A)
 written the straightforward way (banded matrix assembled with NumPy, ``scipy.linalg.solve_banded``).
 Fast: :class:`elastoquincke.numerics.fast.FastPaperStepper` — the same scheme, the whole step one
 numba kernel. Also shown: the second-order scheme ``bdf2`` (:class:`~elastoquincke.numerics.bdf2.
@@ -35,7 +35,7 @@ from scipy.linalg import lapack
 from elastoquincke import Numerics, Params
 from elastoquincke.numerics import fast
 from elastoquincke.numerics.bdf2 import BDF2Stepper
-from elastoquincke.numerics.stepper import PaperStepper
+from elastoquincke.numerics.paper_numpy import PaperStepper
 
 PARAMS = Params(E=1.5, mu=635.0, alpha=0.3)
 DT = 5e-3

@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from elastoquincke import Numerics, Params
-from elastoquincke.numerics.stepper import make_stepper
+from elastoquincke.numerics.registry import make_stepper
 
 PARAMS = Params(E=1.5, mu=635.0, alpha=0.3)
 N = 201

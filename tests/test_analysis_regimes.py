@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from elastoquincke.analysis import REGIMES, classify
+from reference import OMEGA_QR_E15 as OMEGA_QR
 
 
 def stuart_landau(t, sigma=0.05, omega=1.0, beta=0.5, r0=1e-4, mean=0.0):
@@ -16,7 +17,6 @@ def stuart_landau(t, sigma=0.05, omega=1.0, beta=0.5, r0=1e-4, mean=0.0):
     return mean + np.sqrt(sigma * r0**2 * e / d) * np.cos(omega * t - 0.5 * beta * np.log(d / sigma))
 
 T = np.arange(0.0, 600.0, 0.02)
-OMEGA_QR = 0.704 * math.sqrt(1.5**2 - 1)  # kappa sqrt(E^2 - 1) for the paper's R, S and E = 1.5
 
 
 def test_regime_names_match_the_conventions():

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from elastoquincke.analysis import (
     cycle_amplitudes,
-    growth_rate,
+    fit_growth_rate,
     interp_quadratic,
     local_peaks,
     mean_between,
@@ -87,7 +87,7 @@ def test_growth_rate_of_damped_or_growing_sine(sigma_r):
     sigma_i = 1.3
     t = np.arange(0.0, 400.0, 0.01)
     x = 1e-3 * np.exp(sigma_r * t) * np.sin(sigma_i * t)
-    g = growth_rate(t, x)
+    g = fit_growth_rate(t, x)
     assert g.method == "peaks"
     # exact peaks of A e^{sr t} sin(si t) lie on log a = const + sr t, spaced pi/si; the parabola
     # refinement (h = 0.01) errs ~1e-9: ask 1e-4 relative as in the brief
@@ -101,12 +101,12 @@ def test_growth_rate_of_damped_or_growing_sine(sigma_r):
 def test_decaying_fit_stops_at_the_round_off_floor():
     t = np.arange(0.0, 1200.0, 0.02)
     clean = 1e-3 * np.exp(-0.05 * t) * np.sin(1.3 * t)
-    g = growth_rate(t, clean)
+    g = fit_growth_rate(t, clean)
     # peaks fall below 1e-12 x the first one after ln(1e12)/0.05 = 553 time units
     assert 530 < g.t_end < 560
     assert g.rate == pytest.approx(-0.05, rel=1e-6)  # clean data: ~1e-11 achieved
     noisy = clean + 1e-17 * np.random.default_rng(1).standard_normal(t.size)
-    gn = growth_rate(t, noisy, kappa=0.7)
+    gn = fit_growth_rate(t, noisy, kappa=0.7)
     # round-off-like noise (1e-17 on 1e-3) garbles peaks below ~1e-13: the fit keeps the clean run;
     # 1e-4 relative is what the brief asks
     assert gn.rate == pytest.approx(-0.05, rel=1e-4)
@@ -122,7 +122,7 @@ def test_growth_rate_skips_the_dipole_transient_and_a_slow_stable_mode():
     x = x + 1e-9 * np.exp(0.03 * t) * np.sin(1.3 * t)
     x = x[t < 560]
     tt = t[t < 560]
-    g = growth_rate(tt, x, kappa=kappa)
+    g = fit_growth_rate(tt, x, kappa=kappa)
     # the window starts where the unstable mode dominates (the V-shape of log peaks); 1e-3 relative
     # because the stable mode's leftover (<1e-4 of the peaks at the window start) perturbs the peaks
     assert g.rate == pytest.approx(0.03, rel=1e-3)
@@ -133,7 +133,7 @@ def test_growth_rate_skips_the_dipole_transient_and_a_slow_stable_mode():
 def test_growth_rate_of_stuart_landau_linear_phase():
     t = np.arange(0.0, 600.0, 0.02)
     x = stuart_landau(t)
-    g = growth_rate(t, x)
+    g = fit_growth_rate(t, x)
     # the fit stops at 10 % of the saturated amplitude where the rate is sigma (1 - 0.01): the
     # log-linear fit is biased low by < 1 %
     assert g.rate == pytest.approx(0.05, rel=1e-2)
@@ -145,7 +145,7 @@ def test_growth_rate_of_stuart_landau_linear_phase():
 def test_non_oscillatory_growth_uses_the_samples():
     t = np.arange(0.0, 400.0, 0.02)
     x = 1e-6 * np.exp(0.05 * t) / np.sqrt(1 + 1e-12 * np.exp(0.1 * t)) + 1e-5 * np.exp(-0.7 * t)
-    g = growth_rate(t, x, kappa=0.7)
+    g = fit_growth_rate(t, x, kappa=0.7)
     assert g.method == "samples" and g.frequency == 0.0
     # the samples below 10 % of saturation: rate within 1 % (saturation bias as above)
     assert g.rate == pytest.approx(0.05, rel=1e-2)
@@ -153,9 +153,9 @@ def test_non_oscillatory_growth_uses_the_samples():
 
 def test_growth_rate_undefined_cases():
     t = np.arange(0.0, 10.0, 0.5)
-    assert math.isnan(growth_rate(t[:3], t[:3]).rate)  # too few samples
-    assert math.isnan(growth_rate(t, np.zeros_like(t)).rate)  # nothing to fit
-    assert "zero" in growth_rate(t, np.zeros_like(t)).reason
+    assert math.isnan(fit_growth_rate(t[:3], t[:3]).rate)  # too few samples
+    assert math.isnan(fit_growth_rate(t, np.zeros_like(t)).rate)  # nothing to fit
+    assert "zero" in fit_growth_rate(t, np.zeros_like(t)).reason
 
 
 @settings(max_examples=25, deadline=None)
@@ -168,8 +168,8 @@ def test_growth_rate_undefined_cases():
 def test_growth_fit_invariant_to_scale_and_time_shift(scale, shift, sigma_r, sigma_i):
     t = np.arange(0.0, 300.0, 0.02)
     x = np.exp(sigma_r * t) * np.sin(sigma_i * t) + 0.5 * np.exp(-0.7 * t)
-    ref = growth_rate(t, x, t_skip=10.0)
-    got = growth_rate(t + shift, scale * x, t_skip=10.0 + shift)
+    ref = fit_growth_rate(t, x, t_skip=10.0)
+    got = fit_growth_rate(t + shift, scale * x, t_skip=10.0 + shift)
     # same samples, same peaks, same window: equal up to round-off (1e-8 relative, 1e-7 in time)
     assert got.n_points == ref.n_points
     assert got.rate == pytest.approx(ref.rate, rel=1e-8)

@@ -14,6 +14,7 @@ from elastoquincke.analysis import (
     swim_velocity,
     torque_balance,
 )
+from reference import KAPPA_PAPER, R_PAPER, S_PAPER
 
 SUMMARY_KEYS = {
     "regime", "reason", "omega_amplitude", "omega_mean", "period", "growth_rate", "growth_rate_stderr",
@@ -27,9 +28,8 @@ def make_dataset(t, status="completed", message="", model="full", **series):
         {k: ("t", np.asarray(v, float), {"units": "1", "long_name": k}) for k, v in series.items()},
         coords={"t": ("t", t, {"units": "1", "long_name": "time"})},
     )
-    kappa = 2.00000023 / 2.84
-    ds.attrs.update(E=1.5, mu=635.0, alpha=0.3, eps=0.01, R=2.3e-7, S=0.84, beta_p=100.0, filament=1,
-                    kappa=kappa, c=1 + 2 * math.log(0.01), eta=0.027 * 635, model=model, status=status,
+    ds.attrs.update(E=1.5, mu=635.0, alpha=0.3, eps=0.01, R=R_PAPER, S=S_PAPER, beta_p=100.0, filament=1,
+                    kappa=KAPPA_PAPER, c=1 + 2 * math.log(0.01), eta=0.027 * 635, model=model, status=status,
                     message=message, t_end=float(t[-1]), dt=5e-3, n=201, elastoquincke_version="test")
     return ds
 

@@ -13,7 +13,7 @@ import pytest
 
 from elastoquincke import Numerics, Params, resume, simulate
 from elastoquincke.numerics.bdf2 import BDF2Stepper
-from elastoquincke.numerics.stepper import make_stepper
+from elastoquincke.numerics.registry import make_stepper
 
 P = Params(E=1.5, mu=1000.0, alpha=0.3)
 
@@ -87,9 +87,12 @@ def test_resume_is_exact(tmp_path):
     np.testing.assert_array_equal(full.dataset.r.values, cont.dataset.r.values)
 
 
-def test_runs_as_plain_python_without_numba(monkeypatch, caplog):
-    # numba missing: the same kernels run uncompiled (slowly), with a one-time warning
-    import logging
+def test_runs_as_plain_python_with_the_jit_disabled():
+    # NUMBA_DISABLE_JIT=1 (numba's own switch): the same kernels run uncompiled, with a one-time
+    # warning; the result equals the compiled one to round-off (the compiled code may contract a*b+c)
+    import json
+    import os
+    import subprocess
     import sys
 
     p, nm = Params(E=1.5, mu=635, alpha=0.3), Numerics(n=11, dt=2e-2, t_end=1.0, eps_P=0.1, scheme="bdf2")
@@ -97,15 +100,22 @@ def test_runs_as_plain_python_without_numba(monkeypatch, caplog):
     a = compiled.initial_state()
     for _ in range(3):
         a = compiled.step(a)
-    monkeypatch.setitem(sys.modules, "numba", None)
-    for mod in ("_jit", "_paper_kernels", "_bdf2_kernels", "banded"):
-        monkeypatch.delitem(sys.modules, f"elastoquincke.numerics.{mod}", raising=False)
-    with caplog.at_level(logging.WARNING, logger="elastoquincke.numerics"):
-        plain = BDF2Stepper(p, nm)
-    assert plain.backend == "python"
-    assert any("plain Python" in r.getMessage() for r in caplog.records)
-    b = plain.initial_state()
-    for _ in range(3):
-        b = plain.step(b)
-    np.testing.assert_allclose(b.r, a.r, rtol=0, atol=1e-12)
-    assert b.omega == pytest.approx(a.omega, rel=1e-9, abs=1e-14)
+    code = (
+        "import json, logging\n"
+        "logging.basicConfig(level=logging.WARNING)\n"
+        "from elastoquincke import Numerics, Params\n"
+        "from elastoquincke.numerics.bdf2 import BDF2Stepper\n"
+        "s = BDF2Stepper(Params(E=1.5, mu=635, alpha=0.3),"
+        " Numerics(n=11, dt=2e-2, t_end=1.0, eps_P=0.1, scheme='bdf2'))\n"
+        "b = s.initial_state()\n"
+        "for _ in range(3):\n"
+        "    b = s.step(b)\n"
+        "print(json.dumps({'backend': s.backend, 'r': b.r.tolist(), 'omega': b.omega}))\n"
+    )
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert out["backend"] == "python"
+    assert "plain Python" in res.stderr
+    np.testing.assert_allclose(np.array(out["r"]), a.r, rtol=0, atol=1e-12)
+    assert out["omega"] == pytest.approx(a.omega, rel=1e-9, abs=1e-14)

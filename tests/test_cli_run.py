@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import numpy as np
 from click.testing import CliRunner
@@ -62,7 +63,7 @@ def test_bad_input_exit_code_2_with_message(tmp_path):
     res = runner.invoke(main, ["run", "--E", "1.5", "--mu", "635"])
     assert res.exit_code == 2 and "--alpha" in res.output
     res = runner.invoke(main, ["run", "--E", "1.5", "--mu", "635", "--alpha", "0.3", "--n", "4"])
-    assert res.exit_code == 2 and "n (grid points" in res.output
+    assert res.exit_code == 2 and "'--n'" in res.output and ">=9" in res.output
     res = runner.invoke(main, ["analyze", str(tmp_path / "missing.nc")])
     assert res.exit_code == 2 and "does not exist" in res.output
     bad = tmp_path / "bad.toml"
@@ -101,3 +102,142 @@ def test_demo_command_writes_result_figure_and_summary(tmp_path, monkeypatch):
     for name in ("demo.nc", "demo.png", "summary.json"):
         assert (tmp_path / "d" / name).stat().st_size > 0
     assert json.loads((tmp_path / "d" / "summary.json").read_text())["status"] == "completed"
+
+
+def _one_line_error(res, option: str) -> None:
+    """Exit code 2, no traceback, and one ``Error:`` line that names the option."""
+    assert res.exit_code == 2, res.output
+    assert "Traceback" not in res.output
+    assert res.exception is None or isinstance(res.exception, SystemExit)
+    errors = [ln for ln in res.output.splitlines() if ln.startswith("Error:")]
+    assert len(errors) == 1 and option in errors[0], res.output
+
+
+def test_bad_values_of_every_run_option(tmp_path):
+    good = ["--E", "1.5", "--mu", "635", "--alpha", "0.3", "--n", "21", "--t-end", "1", "--no-progress"]
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    locked = tmp_path / "ro"
+    locked.mkdir()
+    locked.chmod(0o500)
+    cases = [
+        (["--checkpoint-every", "nan"], "--checkpoint-every"),
+        (["--checkpoint-every", "0"], "--checkpoint-every"),
+        (["--checkpoint-every", "-1"], "--checkpoint-every"),
+        (["--out", ""], "--out"),
+        (["--out", str(afile / "x.nc")], "--out"),
+        (["--out", str(tmp_path)], "--out"),
+        (["--dt", "nan"], "--dt"),
+        (["--dt", "-1"], "--dt"),
+        (["--t-end", "inf"], "--t-end"),
+        (["--E", "nan"], "--E"),
+        (["--E", "1e300"], "E (field strength"),
+        (["--save-every", "0.0123"], "--save-every"),
+        (["--shape-every", "0.123"], "--shape-every"),
+        (["--n", "1000000"], "--n"),
+        (["--max-inextensibility-error", "0"], "--max-inextensibility-error"),
+        (["--scheme", "rk4"], "scheme"),
+        (["--eps", "0"], "--eps"),
+        (["--eps", "0.7"], "eps (filament slenderness"),
+        (["--R", "-1"], "--R"),
+        (["--S", "nan"], "--S"),
+        (["--S", "1"], "S (permittivity ratio"),
+        (["--beta-p", "-1"], "--beta-p"),
+        (["--eps-P", "inf"], "--eps-P"),
+        (["--theta0", "nan"], "--theta0"),
+        (["--mu", "-5"], "mu (elasto-electro-viscous"),
+        (["--config", str(tmp_path / "none.toml")], "does not exist"),
+    ]
+    if os.geteuid() != 0:  # root writes anywhere
+        cases.append((["--out", str(locked / "x.nc")], "--out"))
+    runner = CliRunner()
+    for extra, option in cases:
+        res = runner.invoke(main, ["run", *good, "--out", str(tmp_path / "ok.nc"), *extra])
+        _one_line_error(res, option)
+    assert not (tmp_path / "ok.nc").exists()  # every check came before computing
+    locked.chmod(0o700)
+
+
+def test_bad_input_of_the_reading_commands(tmp_path):
+    import xarray as xr
+
+    table = tmp_path / "summary.nc"
+    xr.Dataset({"mu": ("point", [600.0, 635.0])}).to_netcdf(table, engine="h5netcdf")
+    runner = CliRunner()
+    for cmd in (["analyze", str(table)], ["plot", str(table), "--out", str(tmp_path / "a.png")],
+                ["animate", str(table), "--out", str(tmp_path / "a.gif")]):
+        res = runner.invoke(main, cmd)
+        _one_line_error(res, "not an elastoquincke run file")
+    run = tmp_path / "r.nc"
+    res = runner.invoke(main, ["run", *ARGS, "--t-end", "1", "--out", str(run), "--no-progress"])
+    assert res.exit_code == 0, res.output
+    _one_line_error(runner.invoke(main, ["plot", str(run), "--out", str(tmp_path / "g.xyz")]), "--out")
+    _one_line_error(runner.invoke(main, ["animate", str(run), "--fps", "0"]), "--fps")
+    _one_line_error(runner.invoke(main, ["animate", str(run), "--max-frames", "0"]), "--max-frames")
+    _one_line_error(runner.invoke(main, ["animate", str(run), "--out", str(tmp_path / "a.mp4")]), "--out")
+    _one_line_error(runner.invoke(main, ["demo", "--out", ""]), "--out")
+    _one_line_error(runner.invoke(main, ["run", "--resume", str(tmp_path / "none.nc")]), "does not exist")
+    _one_line_error(runner.invoke(main, ["demo", "--out", str(run)]), "--out")
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    res = runner.invoke(main, ["run", "--config", str(empty), "--out", str(tmp_path / "e.nc")])
+    _one_line_error(res, "missing required parameter(s) E, mu, alpha")
+
+
+def test_help_and_output_of_run_and_analyze(tmp_path, monkeypatch):
+    import re
+
+    from elastoquincke.cli import run as run_module
+
+    runner = CliRunner()
+    text = runner.invoke(main, ["run", "--help"]).output
+    assert "Appendix A scheme)" not in text and "bdf2" in text
+    assert "--max-inextensibility-error" in text and "--overwrite" in text
+    assert text.count("[required]") == 3
+    monkeypatch.setattr(run_module, "_kernels_cached", lambda scheme: False)
+    out = tmp_path / "r.nc"
+    res = runner.invoke(main, ["run", *ARGS, "--t-end", "2", "--out", str(out), "--no-progress",
+                               "--max-inextensibility-error", "0.04"])
+    assert res.exit_code == 0, res.output
+    assert "compiling kernels (first use only)" in res.stderr
+    assert open_run(out).attrs["max_inextensibility_error"] == 0.04
+    res = runner.invoke(main, ["analyze", str(out)])
+    assert res.exit_code == 0, res.output
+    lines = res.stdout.splitlines()
+    assert len({ln.index("  ", len(ln) - len(ln.lstrip())) for ln in lines}) == 1  # one column of values
+    assert not re.search(r"\d\.\d{7,}", res.stdout)  # 6 significant digits, not 16
+
+
+def test_a_long_run_is_announced_with_its_cost(capsys):
+    from elastoquincke import Numerics, Params
+    from elastoquincke.cli.run import check_run_size
+
+    check_run_size(Params(E=1.5, mu=635, alpha=0.3), Numerics(n=201, t_end=1e12))
+    err = capsys.readouterr().err
+    assert "2e+14 time steps on 201 grid points" in err and "years of computing" in err
+    check_run_size(Params(E=1.5, mu=635, alpha=0.3), Numerics(n=31, t_end=10))  # short: nothing said
+    assert capsys.readouterr().err == ""
+
+
+def test_run_imports_no_dataset_or_theory_library(tmp_path):
+    # issue 12.1 (start-up): a `run` writes its file with h5py/h5netcdf and builds no xarray Dataset
+    # (xarray pulls pandas, dask and pint: about 1 s of imports), nor plots or theory
+    import subprocess
+    import sys
+
+    out = tmp_path / "r.nc"
+    code = (
+        "import sys\n"
+        "from elastoquincke.cli import main\n"
+        f"try:\n    main(['run', *{ARGS!r}, '--t-end', '0.05', '--out', {str(out)!r}, '--no-progress'])\n"
+        "except SystemExit as e:\n    assert not e.code, e.code\n"
+        "print(sorted({m.split('.')[0] for m in sys.modules} | set(m for m in sys.modules\n"
+        "       if m.startswith('elastoquincke.'))))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = set(eval(res.stdout.strip().splitlines()[-1]))  # noqa: S307 - our own printout
+    heavy = {"xarray", "pandas", "dask", "pint", "matplotlib", "elastoquincke.theory",
+             "elastoquincke.analysis", "elastoquincke.figures", "elastoquincke.stability"}
+    assert not loaded & heavy, sorted(loaded & heavy)
+    assert {"h5py", "elastoquincke.simulation"} <= loaded  # the check sees what a run imports
+    assert open_run(out).attrs["status"] == "completed"

@@ -1,7 +1,7 @@
 """The compiled fast path of the paper's scheme against the NumPy/SciPy reference (issue 3).
 
 ``FastPaperStepper`` (numerics/fast.py, numba) must solve the same linear systems as ``PaperStepper``
-(numerics/stepper.py) — same stencils, same scaling, same lagged quantities (Appendix A, eqs.
+(numerics/paper_numpy.py) — same stencils, same scaling, same lagged quantities (Appendix A, eqs.
 num_bc_s0_1, num_fix_tangent, num_force_free, num_torque_free_dis, num_PQ3) — so the trajectories
 agree to round-off, amplified by the conditioning of the coupled system (~1e10 at N = 201).
 
@@ -20,7 +20,8 @@ import pytest
 
 from elastoquincke import Numerics, Params
 from elastoquincke.numerics import fast
-from elastoquincke.numerics.stepper import PaperStepper, make_stepper
+from elastoquincke.numerics.paper_numpy import PaperStepper
+from elastoquincke.numerics.registry import make_stepper
 from elastoquincke.physics import quincke
 
 P = Params(E=1.5, mu=635.0, alpha=0.3)
@@ -136,8 +137,9 @@ def test_make_stepper_backends():
         make_stepper(P, nm.replace(scheme="bdf2"), backend="numpy")
 
 
-def test_falls_back_to_numpy_without_numba(monkeypatch, caplog):
-    # simulate a missing numba: the import of the kernel modules raises ImportError
+def test_falls_back_to_numpy_when_the_kernels_fail_to_load(monkeypatch, caplog):
+    # the kernel modules fail to import (here: numba made unimportable after the package was loaded;
+    # any failure of load_kernels, a compilation error included, takes the same path)
     monkeypatch.setitem(sys.modules, "numba", None)
     for mod in ("_jit", "_paper_kernels", "_bdf2_kernels", "banded"):
         monkeypatch.delitem(sys.modules, f"elastoquincke.numerics.{mod}", raising=False)

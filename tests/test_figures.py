@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 
 from elastoquincke.cli import main
-from elastoquincke.figures._common import CAPTIONS, FIGURES
+from elastoquincke.figures.captions import CAPTIONS, FIGURES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -25,6 +25,24 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("cache")
+
+
+def _assert_drawn(png: Path) -> None:
+    """The image is saved at the fast version's 90 dpi, and data are drawn in colour in its panels:
+    below the red title line of the fast version and above the grey notes, at least 150 pixels are
+    saturated colours (curves, symbols), which blank axes, grey notes, grey "undecided" crosses and
+    black text never are (the empty fast Fig. 6 of before had none)."""
+    import numpy as np
+    from PIL import Image
+
+    with Image.open(png) as im:
+        assert im.info.get("dpi", (90, 90))[0] == pytest.approx(90, abs=1)
+        assert im.width >= 400 and im.height >= 300
+        rgb = np.asarray(im.convert("RGB"), dtype=int)
+    h = rgb.shape[0]
+    body = rgb[int(0.06 * h) : int(0.85 * h)]
+    saturation = body.max(axis=2) - body.min(axis=2)
+    assert int((saturation > 80).sum()) >= 150, f"{png.name}: no coloured data in the panels"
 
 
 @pytest.mark.parametrize("number", FIGURES)
@@ -45,26 +63,31 @@ def test_figure_fast_writes_a_png(number, cache, tmp_path):
     )
     assert r.exit_code == 0, r.output
     png = tmp_path / f"fig{number}.png"
-    data = png.read_bytes()
-    # a real, non-empty PNG image
-    assert data[:8] == PNG_MAGIC and len(data) > 5000
-    from PIL import Image
-
-    with Image.open(png) as im:
-        assert im.width > 300 and im.height > 200
+    assert png.read_bytes()[:8] == PNG_MAGIC
+    _assert_drawn(png)
     info = json.loads(r.stdout.strip().splitlines()[-1])
     # the JSON names the file and says it is the fast version
     assert info["figure"] == number and info["fast"] is True and Path(info["path"]).name == png.name
     assert (tmp_path / f"fig{number}.json").exists()
 
 
+def _store_files(cache: Path) -> dict[str, tuple[int, int]]:
+    return {str(p.relative_to(cache)): (p.stat().st_size, p.stat().st_mtime_ns)
+            for p in (cache / "store").rglob("*") if p.is_file()}
+
+
 def test_figure_uses_the_cache_from_the_environment(cache, tmp_path, monkeypatch):
     monkeypatch.setenv("ELASTOQUINCKE_CACHE", str(cache))
-    r = CliRunner().invoke(main, ["figure", "5", "--fast", "--out", str(tmp_path), "--no-progress"])
+    args = ["figure", "5", "--fast", "--no-progress"]
+    r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / "a")])
     assert r.exit_code == 0, r.output
-    # the runs of Fig. 5 are in that cache already (test above): nothing new is computed
-    assert (cache / "store" / "points").is_dir()
-    assert (tmp_path / "fig5.png").exists()
+    before = _store_files(cache)
+    assert any(k.endswith(".nc") for k in before), sorted(before)  # the runs of Fig. 5 are stored there
+    r = CliRunner().invoke(main, [*args, "--out", str(tmp_path / "b")])
+    assert r.exit_code == 0, r.output
+    # the second call found every run in that cache: no run was computed or rewritten
+    assert _store_files(cache) == before
+    assert (tmp_path / "b" / "fig5.png").exists()
 
 
 def _chromium() -> str | None:

@@ -84,7 +84,7 @@ def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
             proc.kill()
     assert not f.exists() and parts_dir(f).exists()  # only whole part files so far
     ds = open_run(f)  # reads the parts of a run that never finished
-    assert ds.attrs["status"] == "running"  # never finished
+    assert ds.attrs["status"] == "interrupted" and ds.attrs["partial"] == 1  # killed: never finished
     assert np.all(np.diff(ds.t.values) > 0)
     t_written = float(ds.t.values[-1])
     assert t_written > 0.0  # checkpoints were written while it ran

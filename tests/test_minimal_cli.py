@@ -123,21 +123,60 @@ def test_diagram_small(runner, tmp_path):
 @pytest.mark.parametrize(
     "args,name",
     [
-        (["run", "--E", "1.5", "--alpha", "-0.3", "--mu", "3000"], "alpha"),
-        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "0"], "mu"),
-        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "-5"], "t_end"),
-        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--rtol", "0"], "rtol"),
-        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--method", "Euler"], "method"),
-        (["run", "--E", "abc", "--alpha", "0.3", "--mu", "3000"], "E"),
-        (["run", "--alpha", "0.3", "--mu", "3000"], "E"),
-        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "5:1:1"], "mu"),
-        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "x"], "mu"),
-        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--eps", "0.9"], "eps"),
-        (["critical", "--E", "-1", "--alpha", "0.3"], "E"),
-        (["diagram", "--E", "1.5", "--alpha", "0.3", "--workers", "0"], "workers"),
+        (["run", "--E", "1.5", "--alpha", "-0.3", "--mu", "3000"], "--alpha"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "0"], "--mu"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "-5"], "--t-end"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "nan"], "--t-end"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "1e12"], "t_end"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--rtol", "0"], "--rtol"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--atol", "nan"], "--atol"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--method", "Euler"], "--method"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--out", "{file}/r.nc"], "--out"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--out", "{dir}"], "--out"),
+        (["run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--out", ""], "--out"),
+        (["run", "--E", "abc", "--alpha", "0.3", "--mu", "3000"], "--E"),
+        (["run", "--alpha", "0.3", "--mu", "3000"], "--E"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "5:1:1"], "--mu"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "x"], "--mu"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "1:1e9:1"], "--mu"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--eps", "0.9"], "--eps"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--plot", "{file}/b.png"], "--plot"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--plot", "b.xyz"], "--plot"),
+        (["lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "100", "--simulate", "-1"], "--simulate"),
+        (["critical", "--E", "-1", "--alpha", "0.3"], "--E"),
+        (["critical", "--E", "1.5", "--alpha", "0.3", "--secondary", "--tol", "nan"], "--tol"),
+        (["critical", "--E", "1.5", "--alpha", "0.3", "--secondary", "--lo", "5000", "--hi", "4000"], "--hi"),
+        (["diagram", "--E", "1.5", "--alpha", "0.3", "--workers", "0"], "--workers"),
+        (["diagram", "--E", "1.5", "--alpha", "0.3", "--mu", "-5"], "--mu"),
+        (["diagram", "--E", "1.5", "--alpha", "0.3", "--out", "{file}/a.png"], "--out"),
+        (["diagram", "--E", "1.5", "--alpha", "0.3", "--data", "{file}/a.nc"], "--data"),
     ],
 )
-def test_bad_input_is_a_usage_error(runner, args, name):
+def test_bad_input_is_a_usage_error(runner, tmp_path, args, name):
+    # issue 11: every bad value or output path is refused before anything is computed: exit code 2,
+    # one "Error:" line that names the option, no traceback
+    (tmp_path / "file").write_text("x")
+    args = [a.replace("{file}", str(tmp_path / "file")).replace("{dir}", str(tmp_path)) for a in args]
     r = runner.invoke(main, ["minimal", *args])
     assert r.exit_code == 2, r.output
-    assert name in r.output
+    err = [ln for ln in r.output.splitlines() if ln.startswith("Error")]
+    assert len(err) == 1 and name in err[0], r.output
+    assert "Traceback" not in r.output
+    assert r.exception is None or isinstance(r.exception, SystemExit)
+
+
+def test_critical_secondary_reports_progress_on_stderr(runner):
+    # issue 11: the μ̆_cri2 bisection (about a minute) says what it does; here a short bracket of
+    # short runs: the two ends, then one bisection step
+    r = runner.invoke(
+        main,
+        ["minimal", "critical", "--E", "1.5", "--alpha", "0.3", "--secondary", "--lo", "3500", "--hi", "6000",
+         "--tol", "1500", "--t-end", "1500", "--json"],
+    )
+    assert r.exit_code == 0, r.output
+    lines = r.stderr.splitlines()
+    assert lines[0].startswith("mu_cri2: bisection over [3500, 6000]")
+    assert [ln.split(":")[1].strip() for ln in lines[1:]][:2] == ["mu=3500", "mu=6000"]
+    assert len(lines) == 1 + 3
+    obj = json.loads(r.stdout.strip().splitlines()[-1])
+    assert obj["mu_cri2_bracket"] == [3500.0, 4750.0] or obj["mu_cri2_bracket"] == [4750.0, 6000.0]

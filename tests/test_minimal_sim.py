@@ -10,9 +10,10 @@ import xarray as xr
 
 from elastoquincke._version import __version__
 from elastoquincke.minimal import (
+    MinimalNumerics,
+    MinimalParams,
     classify_minimal,
     cycle_metrics,
-    find_mu_cri2,
     fit_linear_mode,
     simulate_minimal,
     simulated_growth_rate,
@@ -20,6 +21,7 @@ from elastoquincke.minimal import (
 )
 from elastoquincke.params import ParameterError, Params
 from elastoquincke.theory import minimal_lsa as lsa
+from elastoquincke.thresholds import find_mu_cri2
 
 E, ALPHA = 1.5, 0.3
 MU_CRI1 = 2514.2685  # tests/test_minimal_lsa.py
@@ -239,3 +241,69 @@ def test_period_diverges_logarithmically_at_cri2():
     assert b == pytest.approx(2 / lam_u, rel=0.05)
     # a square-root law T ∝ δ^(-1/2) would make T(0.1)/T(10) = 10; it is ~1.8
     assert T[2] / T[0] < 2.0
+
+
+# ---- run control: settings object, old call form, interruption, one summary ---------------------------
+def test_settings_object_and_keyword_form_give_the_same_run():
+    # MinimalNumerics is the validated settings object; the older keywords build the same one
+    nm = MinimalNumerics(t_end=50.0, save_every=0.1, method="LSODA", rtol=1e-9, atol=1e-9)
+    a = simulate_minimal(P(3000.0), nm)
+    b = simulate_minimal(P(3000.0), t_end=50.0, save_every=0.1, method="LSODA", rtol=1e-9, atol=1e-9)
+    np.testing.assert_array_equal(a.dataset["omega"].values, b.dataset["omega"].values)
+    assert a.dataset.attrs["method"] == "LSODA" and a.dataset.attrs["rtol"] == 1e-9
+    with pytest.raises(ParameterError, match="rtol"):
+        MinimalNumerics(rtol=float("nan"))
+    with pytest.raises(ParameterError, match="t_end"):
+        MinimalNumerics(t_end=1e12)  # 2e13 samples: refused with the limit, not computed
+    with pytest.raises(ParameterError, match="unknown setting"):
+        simulate_minimal(P(3000.0), t_end=10.0, rtoll=1e-3)
+
+
+def test_ctrl_c_gives_interrupted_with_the_samples_so_far(monkeypatch):
+    # a KeyboardInterrupt (Ctrl-C, or SIGTERM turned into one by the CLI) between two integrator steps
+    # ends the run as "interrupted"; every sample computed before is kept and equals the whole run's.
+    from elastoquincke.physics import minimal as phys
+
+    whole = simulate_minimal(P(3000.0), t_end=100.0)
+    calls = {"n": 0}
+    rhs = phys.rhs
+
+    def interrupting_rhs(t, y, params):
+        calls["n"] += 1
+        if calls["n"] == 300:  # a run to t = 100 needs about 800 evaluations
+            raise KeyboardInterrupt
+        return rhs(t, y, params)
+
+    monkeypatch.setattr(phys, "rhs", interrupting_rhs)
+    cut = simulate_minimal(P(3000.0), t_end=100.0)
+    assert cut.status == "interrupted" and "interrupted at t =" in cut.message
+    n = cut.dataset.sizes["t"]
+    assert 1 < n < whole.dataset.sizes["t"]
+    np.testing.assert_array_equal(cut.dataset["omega"].values, whole.dataset["omega"].values[:n])
+    assert cut.dataset.attrs["status"] == "interrupted"
+
+
+def test_result_summary_is_the_sweep_summary(cycle_run):
+    # one minimal run, one summary: Result.summary() is summarize_minimal (what a sweep stores), which is
+    # analysis.summarize plus the magnitudes of Fig. 16a
+    from elastoquincke.analysis import summarize
+
+    s = cycle_run.summary()
+    assert s == summarize_minimal(cycle_run.dataset)
+    base = summarize(cycle_run.dataset)
+    assert {k: s[k] for k in base} == base
+    assert s["regime"] == "oscillating" and classify_minimal(cycle_run.dataset)[0] == "oscillating"
+    w = cycle_run.dataset["omega"].values[cycle_run.dataset["t"].values >= 3600.0]
+    assert s["omega_magnitude"] == float(np.max(np.abs(w)))
+
+
+def test_minimal_params_are_validated_like_params():
+    # MinimalParams holds the six groups the minimal model reads; Params validates them (same messages)
+    mp = MinimalParams(E=1.5, mu=3000, alpha=0.3)
+    assert mp.as_params() == P(3000.0) and mp.eta == pytest.approx(ALPHA**3 * 3000.0)
+    a = simulate_minimal(mp, t_end=20.0)
+    b = simulate_minimal(P(3000.0), t_end=20.0)
+    np.testing.assert_array_equal(a.dataset["omega"].values, b.dataset["omega"].values)
+    for kw, name in [(dict(alpha=-0.3), "alpha"), (dict(mu=math.nan), "mu"), (dict(eps=0.9), "eps")]:
+        with pytest.raises(ParameterError, match=name):
+            MinimalParams(**{"E": 1.5, "mu": 3000.0, "alpha": 0.3, **kw})

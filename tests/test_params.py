@@ -21,6 +21,8 @@ from elastoquincke import Numerics, ParameterError, Params, load_toml
         (dict(mu=float("nan")), ["mu", "finite"]),
         (dict(E=float("inf")), ["E", "finite"]),
         (dict(E=-1.0), ["E", ">= 0"]),
+        (dict(E=1e300), ["E (field strength", "<= 10000", "1e+300"]),
+        (dict(E=1e308), ["E (field strength", "<= 10000"]),
         (dict(mu="600"), ["mu", "real number"]),
         (dict(S=1.0), ["S", "differ from 1"]),
         (dict(beta_p=-1.0), ["beta_p", ">= 0"]),
@@ -84,8 +86,12 @@ def test_toml(tmp_path):
     with pytest.raises(ParameterError, match="unknown section.*param"):
         load_toml(f)
     f.write_text("[params]\nE = 1.5\n")
-    with pytest.raises(ParameterError, match="missing"):
+    with pytest.raises(ParameterError, match=r"missing required parameter\(s\) mu, alpha"):
         load_toml(f)
+    f.write_text("")  # an empty file names every missing parameter, not Params.__init__'s arguments
+    with pytest.raises(ParameterError, match=r"missing required parameter\(s\) E, mu, alpha") as err:
+        load_toml(f)
+    assert "__init__" not in str(err.value)
     f.write_text("[params\nE = ")
     with pytest.raises(ParameterError, match="not valid TOML"):
         load_toml(f)

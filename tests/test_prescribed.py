@@ -16,7 +16,12 @@ import pytest
 from click.testing import CliRunner
 
 from elastoquincke.cli import main
-from elastoquincke.numerics.prescribed import PrescribedBaseStepper, run_prescribed
+from elastoquincke.numerics.prescribed import (
+    FastPrescribedStepper,
+    PrescribedBaseStepper,
+    make_prescribed_stepper,
+    run_prescribed,
+)
 from elastoquincke.params import Numerics, ParameterError, Params
 from elastoquincke.theory.validation import Case, harmonic_fit, validate_case
 
@@ -87,6 +92,54 @@ def test_base_conditions_hold_exactly():
     assert s.theta == pytest.approx(a, abs=1e-15)
 
 
+def test_compiled_equals_numpy():
+    # Table 1 case 1 at N = 51, 3000 steps: the compiled step (numba kernel: tension by a tridiagonal
+    # sweep, banded elimination with threshold pivoting) against the NumPy/LAPACK one. The linear
+    # systems are the same; the trajectories differ by round-off amplified by the conditioning of the
+    # coupled system (1.5e4 at N = 51). Measured: r 5e-13 (units of L), F_z 3.4e-10 and torque_V
+    # 1.0e-10 relative to their amplitudes (the base force is D3 r at s = 0, i.e. round-off / h^3);
+    # the prescribed motion itself (theta, base position and velocity) bit for bit.
+    c = Case.table1(1)
+    kw = dict(n=51, dt=DT, t_end=15.0, eps=c.eps)
+    fast = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, **kw)
+    ref = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, backend="numpy", **kw)
+    assert fast.attrs["scheme"].endswith("FastPrescribedStepper)")
+    assert ref.attrs["scheme"].endswith("PrescribedBaseStepper)")
+    assert fast.sizes == ref.sizes and fast.attrs["status"] == "completed"
+    np.testing.assert_array_equal(fast.theta.values, ref.theta.values)
+    assert np.max(np.abs(fast.r.values - ref.r.values)) < 1e-10
+    for q in ("F_z", "torque_V"):
+        scale = np.max(np.abs(ref[q].values))
+        assert np.max(np.abs(fast[q].values - ref[q].values)) < 1e-9 * scale, q
+
+
+def test_compiled_step_equals_numpy_step():
+    # one step from the same state: the same equations to round-off (measured 6.6e-13 in r at N = 51,
+    # tension 8e-20 of 1e-5); a large amplitude so that every base row matters
+    p = Params(E=0.0, mu=1e3, alpha=1.0)
+    nm = Numerics(n=51, dt=DT, t_end=1.0, scheme="paper")
+    motion = dict(delta=0.3, amplitude=0.3, sigma_i=5.0)
+    f = make_prescribed_stepper(p, nm, **motion)
+    ref = make_prescribed_stepper(p, nm, backend="numpy", **motion)
+    assert type(f) is FastPrescribedStepper and type(ref) is PrescribedBaseStepper
+    s = ref.initial_state()
+    for _ in range(100):
+        s = ref.step(s)
+    a, b = f.step(s), ref.step(s)
+    assert np.max(np.abs(a.r - b.r)) < 1e-11
+    assert np.max(np.abs(a.tension - b.tension)) < 1e-9 * np.max(np.abs(b.tension))
+    assert (a.t, a.step, a.theta, a.omega, a.P_Q, a.P_3) == (b.t, b.step, b.theta, b.omega, b.P_Q, b.P_3)
+    np.testing.assert_array_equal(a.x_p, b.x_p)
+    np.testing.assert_array_equal(a.U, b.U)
+    da, db = f.diagnostics(a), ref.diagnostics(a)
+    for k in ("theta", "F_z", "F_y", "torque_V", "tension_base"):
+        assert da[k] == db[k], k
+    # compiled stencil sums against the NumPy ones: equal here (measured), round-off allowed
+    assert da["inextensibility_error"] == pytest.approx(db["inextensibility_error"], rel=1e-12)
+    with pytest.raises(ValueError, match="backend"):
+        make_prescribed_stepper(p, nm, backend="fortran", **motion)
+
+
 def test_harmonic_fit_recovers_signal():
     t = np.linspace(0.0, 40.0, 4001)
     y = 0.3 * np.sin(0.5 * t + 0.7) + 0.01 * np.exp(-0.2 * t)
@@ -135,7 +188,8 @@ def test_cli_json_case4():
     r = CliRunner().invoke(main, ["ehd-validate", "--case", "4", "--n", "41", "--dt", "5e-3",
                                   "--fit-periods", "1", "--json"])
     assert r.exit_code == 0, r.output
-    d = json.loads(r.output)
+    d = json.loads(r.stdout)  # progress lines go to stderr, stdout is the JSON object alone
+    assert "case 4 (1/1)" in r.stderr
     c = d["cases"][0]
     assert c["case"] == "case 4" and c["L"] == pytest.approx(3.951, abs=1e-3)  # eq. mL
     # case 4 at N=41: measured full-formula F_z error 0.6 % (2.0 % at N=21, O(h^2)) -> tolerance 1.5 %

@@ -35,7 +35,7 @@ def _growth_rate(ds, t0, t1):
 
 def _lone_rate(dt):
     p = Params(E=E, mu=635, alpha=ALPHA, filament=False)
-    r = simulate(p, Numerics(dt=dt, t_end=60, save_every=0.5))
+    r = simulate(p, Numerics(dt=dt, t_end=60, save_every=0.5, scheme="paper"))
     return abs(float(r.dataset.omega.values[-1])), p.quincke_rate
 
 
@@ -193,3 +193,100 @@ def test_mu825_swims_near_the_papers_optimum():
     # and the reading of the paper's figure.
     assert s["regime"] == "oscillating"
     assert s["swim_speed"] == pytest.approx(6e-3, rel=0.2)
+
+
+# ---- the run loop: many steps per call between saved samples (advance) --------------------------------
+
+
+class _NoAdvance:
+    """The same stepper seen without ``advance``: the run falls back to ``step`` in a plain loop."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def __getattr__(self, name):
+        if name == "advance":
+            raise AttributeError(name)
+        return getattr(self._inner, name)
+
+
+def _run_with(monkeypatch, wrap, params, numerics):
+    import elastoquincke.simulation as sim
+
+    real = sim.make_stepper
+    monkeypatch.setattr(sim, "make_stepper", lambda p, n: wrap(real(p, n)))
+    try:
+        return simulate(params, numerics)
+    finally:
+        monkeypatch.setattr(sim, "make_stepper", real)
+
+
+@pytest.mark.parametrize("scheme", ["bdf2", "paper"])
+def test_advance_and_the_plain_loop_give_identical_runs(monkeypatch, scheme):
+    # save_every = 10 steps, shape_every = 50, t_end not on the save grid (the last chunk is shorter)
+    p = Params(E=E, mu=825, alpha=ALPHA)
+    num = Numerics(n=41, dt=5e-3, t_end=1.2375, save_every=0.05, shape_every=0.25, scheme=scheme)
+    calls = []
+
+    def counting(stepper):
+        assert hasattr(stepper, "advance"), "the compiled steppers take many steps per call"
+        real = stepper.advance
+
+        def advance(st, n):
+            calls.append(n)
+            return real(st, n)
+
+        stepper.advance = advance
+        return stepper
+
+    a = _run_with(monkeypatch, counting, p, num)
+    b = _run_with(monkeypatch, _NoAdvance, p, num)
+    assert a.status == b.status == "completed"
+    assert calls[:3] == [10, 10, 10] and sum(calls) == num.n_steps
+    for name in a.dataset.variables:
+        # bit for bit: advance takes the same steps in compiled code (no tolerance)
+        np.testing.assert_array_equal(a.dataset[name].values, b.dataset[name].values, err_msg=name)
+    for key in ("r", "tension", "x_p", "U", "history"):
+        x, y = getattr(a.state, key), getattr(b.state, key)
+        assert (x is None and y is None) or np.array_equal(x, y), key
+    assert (a.state.t, a.state.theta, a.state.omega) == (b.state.t, b.state.theta, b.state.omega)
+
+
+class _NaNAfter:
+    """A stepper whose Ω becomes NaN from step ``k`` on; ``advance`` (optional) follows the compiled
+    steppers' contract: stop after the first non-finite step and return it with the steps taken."""
+
+    def __init__(self, inner, k, with_advance):
+        self._inner, self._k = inner, k
+        if with_advance:
+            self.advance = self._advance
+
+    def __getattr__(self, name):
+        if name == "advance":  # only the one set in __init__, never the inner stepper's
+            raise AttributeError(name)
+        return getattr(self._inner, name)
+
+    def step(self, st):
+        new = self._inner.step(st)
+        if new.step >= self._k:
+            new.omega = math.nan
+        return new
+
+    def _advance(self, st, n):
+        done = 0
+        while done < n:
+            st, done = self.step(st), done + 1
+            if not math.isfinite(st.omega):
+                break
+        return st, done
+
+
+@pytest.mark.parametrize("with_advance", [True, False])
+def test_non_finite_step_is_reported_at_its_own_time(monkeypatch, with_advance):
+    p = Params(E=E, mu=825, alpha=ALPHA)
+    num = Numerics(n=21, dt=5e-3, t_end=1.0, save_every=0.05, shape_every=0.25)
+    r = _run_with(monkeypatch, lambda s: _NaNAfter(s, 37, with_advance), p, num)
+    assert r.status == "blown_up"
+    assert "blow-up at t = 0.185:" in r.message  # step 37, between the samples at steps 30 and 40
+    np.testing.assert_allclose(r.dataset.t.values, np.arange(4) * 0.05, rtol=0, atol=1e-12)
+    assert r.state.step == 30

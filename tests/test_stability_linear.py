@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -116,16 +114,21 @@ def test_critical_mu_and_its_convergence():
     sig, _ = linear.leading_eigenvalue(Params(E=1.5, mu=mu51, alpha=0.3), 51)
     # sigma_r = 0 at mu_cri1 (root-finder tolerance 1e-7 relative in mu: |sigma_r| < 1e-8)
     assert abs(sig.real) < 1e-8
-    assert info["wall_s"] < 10.0
+    # the crossing is a Hopf point (a complex pair, sigma_i > 0) and info reports the tracked eigenvalue
+    # there (within the root tolerance, rel 1e-4); the coarse estimate (N = 41) lies inside the +-5 %
+    # bracket that step 2 of critical_mu starts from (its docstring)
+    assert info["sigma_i"] > 0.1
+    assert info["sigma_i"] == pytest.approx(abs(sig.imag), rel=1e-4)
+    assert abs(info["mu_coarse"] / mu51 - 1.0) < 0.05
     # between 51 and 201 points mu_cri1 moves by < 1 % (docs/stability.md: 625.26, 624.06, 623.75)
     mu201 = linear.critical_mu(1.5, 0.3, 201)
     assert mu201 == pytest.approx(623.75, abs=0.05)  # N = 201 value of docs/stability.md
     assert abs(mu51 - mu201) / mu201 < 0.01
 
 
-def test_exact_model_is_registered_for_the_critical_command():
-    from elastoquincke.theory import dispersion
+def test_exact_model_of_the_critical_command():
+    from elastoquincke.cli.theory import CRITICAL_MODELS
 
-    assert "exact" in dispersion.CRITICAL_MODELS
-    fn = dispersion.critical_model("exact")
-    assert math.isfinite(fn(1.5, 0.3))
+    # `critical --model exact` is the exact discretised stability at its default N = 201
+    # (docs/stability.md: mu_cri1 = 623.75 at E = 1.5, alpha = 0.3)
+    assert CRITICAL_MODELS["exact"](1.5, 0.3) == pytest.approx(623.75, abs=0.05)

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from elastoquincke.cli import main
-from elastoquincke.numerics.stepper import PaperStepper
+from elastoquincke.numerics.paper_numpy import PaperStepper
 from elastoquincke.params import Numerics, Params
 from elastoquincke.stability import periodic
 

@@ -90,7 +90,7 @@ def test_minimal_model_tools_against_appendix_d():
     assert ev[0] == pytest.approx(closed[0], abs=1e-8)
     assert ev[-1] == pytest.approx(-p.kappa, abs=1e-8)  # the decoupled dipole mode
     # Hopf point: Appendix D / §5.3 gives 2513; closed form 2514.2685
-    assert mn.critical_mu(1.5, 0.3) == pytest.approx(minimal_lsa.critical_mu1(1.5, 0.3), rel=1e-9)
+    assert mn.critical_mu1(1.5, 0.3) == pytest.approx(minimal_lsa.critical_mu1(1.5, 0.3), rel=1e-9)
     # fold of the spinning branch from our pseudo-arclength code vs the closed-form parametrisation
     br = mn.spinning_branch(1.5, 0.3, 2e4, 500.0, 1e5)
     folds = [s for s in br.special if s.kind == "fold"]

@@ -326,3 +326,130 @@ def test_an_interrupted_point_continues_from_its_checkpoint(tmp_path):
     np.testing.assert_array_equal(kept["t"].values, whole.dataset["t"].values)
     np.testing.assert_array_equal(kept["omega"].values, whole.dataset["omega"].values)
     assert not list((store.partial_dir).glob("*.parts"))  # and its partial files are gone
+
+
+# ---- minimal-model points ------------------------------------------------------------------------------
+MINI = {"E": 1.5, "alpha": 0.3, "t_end": 60.0, "save_every": 0.1}
+
+
+def test_minimal_keys_hash_the_integrator_and_full_keys_are_unchanged():
+    # bug (issue 10): the key of a minimal point hashed n, dt and scheme but not the integrator's method,
+    # rtol, atol, so a changed integrator default silently reused stale points
+    a = Point.from_values({**MINI, "mu": 3000.0}, model="minimal")
+    b = Point.from_values({**MINI, "mu": 3000.0, "rtol": 1e-8}, model="minimal")
+    c = Point.from_values({**MINI, "mu": 3000.0, "method": "LSODA"}, model="minimal")
+    d = Point.from_values({**MINI, "mu": 3000.0, "atol": 1e-8}, model="minimal")
+    assert len({a.key, b.key, c.key, d.key}) == 4
+    assert a.key.startswith("minimal_E1.5_mu3000_alpha0.3_")
+    # the defaults are the simulator's: giving them explicitly is the same point
+    same = Point.from_values({**MINI, "mu": 3000.0, "rtol": 1e-10, "method": "DOP853"}, "minimal")
+    assert same.key == a.key
+    # fields the two-rod model does not read (grid, time step, scheme) do not split a point
+    assert Point.from_values({**MINI, "mu": 3000.0, "dt": 1e-3, "n": 51}, "minimal").key == a.key
+    # the keys of full-model points are those of the first store version (existing caches stay valid)
+    full = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3})
+    assert full.key == "E1.5_mu635_alpha0.3_a89d886dc3381fcd"
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "rtol": 1e-8})  # full model: no rtol
+    with pytest.raises(ParameterError, match="rtol"):
+        Point.from_values({**MINI, "mu": 3000.0, "rtol": 2.0}, model="minimal")
+
+
+def test_minimal_sweep_runs_caches_and_stores_the_result_summary(tmp_path):
+    from elastoquincke.minimal import simulate_minimal
+
+    out = tmp_path / "mini"
+    axes = {"mu": [2000.0, 3000.0], "rtol": [1e-10, 1e-8]}
+    res = run_sweep(axes, out, base=MINI, model="minimal", workers=1)
+    assert res.computed == 4 and res.failed == 0 and res.n_points == 4
+    assert set(res.table["model"]) == {"minimal"}
+    # the table: the documented columns, with the integrator's after the parameters
+    cols = list(TABLE_COLUMNS)
+    i = cols.index("model")
+    assert list(res.table.columns) == cols[:i] + ["method", "rtol", "atol", "max_step"] + cols[i:]
+    assert list(load_table(out)["rtol"]) == [1e-10, 1e-8, 1e-10, 1e-8]
+    # the stored summary of a point is Result.summary() of the same run (one summarizer)
+    p = res.points[1]
+    assert (p.params.mu, p.integrator.rtol) == (2000.0, 1e-8)
+    run = simulate_minimal(p.params, p.integrator)
+    stored = Store(out).summary(p.key)
+    expect = run.summary()
+    assert stored.keys() == expect.keys()
+    for k, v in expect.items():
+        if isinstance(v, float) and math.isnan(v):
+            assert math.isnan(stored[k]), k
+        else:
+            assert stored[k] == v, k
+    assert run.dataset.attrs["rtol"] == 1e-8
+    # restart: nothing is computed again; a changed integrator setting is a new point
+    again = run_sweep(axes, out, base=MINI, model="minimal", workers=1)
+    assert again.computed == 0 and again.cached == 4
+    more = run_sweep({"mu": [3000.0], "method": ["LSODA"]}, out, base=MINI, model="minimal", workers=1)
+    assert more.computed == 1
+    # and the sweep continues from its manifest with the same keys
+    from elastoquincke.sweep import resume_sweep
+
+    back = resume_sweep(out, workers=1)
+    assert back.computed == 0 and list(back.table["key"]) == list(more.table["key"])
+
+
+def test_grids_too_large_are_refused_before_computing(tmp_path):
+    from elastoquincke.sweep import MAX_POINTS
+
+    with pytest.raises(ParameterError, match=f"at most {MAX_POINTS}"):
+        grid({"mu": list(range(1, 1001)), "E": [1.0 + 0.001 * k for k in range(1000)]}, {"alpha": 0.3})
+
+
+@pytest.mark.parametrize(
+    "args,name",
+    [
+        (["--mu", "1:1e9:1"], "--mu"),  # 10^9 points: refused with the limit
+        (["--mu", "nan"], "--mu"),
+        (["--mu", "600", "--dt", "-1"], "dt"),
+        (["--mu", "600", "--t-end", "nan"], "--t-end"),
+        (["--mu", "600", "--workers", "0"], "--workers"),
+        (["--mu", "600", "--series-samples", "-3"], "--series-samples"),
+        (["--mu", "600", "--rtol", "1e-8"], "--rtol"),  # an integrator flag without --model minimal
+        (["--mu", "600", "--model", "minimal", "--rtol", "5"], "rtol"),
+        (["--mu", "600", "--out", "{file}/sweep"], "--out"),  # a folder under a file
+        (["--mu", "600", "--out", ""], "--out"),
+    ],
+)
+def test_cli_sweep_bad_input_is_one_line_exit_2(tmp_path, args, name):
+    (tmp_path / "file").write_text("x")
+    args = [a.replace("{file}", str(tmp_path / "file")) for a in args]
+    out = ["--out", str(tmp_path / "sw")] if "--out" not in args else []
+    r = CliRunner().invoke(main, ["sweep", "--E", "1.5", "--alpha", "0.3", *out, *args, "--no-progress"])
+    assert r.exit_code == 2, r.output
+    err = [ln for ln in r.output.splitlines() if ln.startswith("Error")]
+    assert len(err) == 1 and name in err[0] and "Traceback" not in r.output
+    assert not (tmp_path / "sw" / "manifest.json").exists()  # nothing was started
+
+
+def test_cli_sweep_out_must_be_a_writable_folder(tmp_path):
+    f = tmp_path / "a-file"
+    f.write_text("x")
+    r = CliRunner().invoke(main, ["sweep", "--E", "1.5", "--mu", "600", "--alpha", "0.3", "--out", str(f)])
+    assert r.exit_code == 2 and "--out" in r.output and "not a directory" in r.output
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        if os.access(ro, os.W_OK):  # running as root: permissions are not enforced
+            pytest.skip("cannot make a read-only folder here")
+        r = CliRunner().invoke(
+            main, ["thresholds", "--E", "1.5", "--mu", "600,700", "--alpha", "0.3", "--out", str(ro / "x")]
+        )
+        assert r.exit_code == 2 and "--out" in r.output and "not writable" in r.output
+    finally:
+        ro.chmod(0o700)
+
+
+def test_interruption_message_says_how_to_continue_a_sweep():
+    from elastoquincke.cli.sweep import _interrupted_message
+
+    msg = _interrupted_message(KeyboardInterrupt("point x was interrupted"), "sw", "points", "sweep")
+    assert "--resume" not in msg and "run the same `elastoquincke sweep` command again" in msg
+    assert "terminated by signal" in _interrupted_message(
+        KeyboardInterrupt("terminated by signal"), "sw", "points", "sweep"
+    )

@@ -31,7 +31,7 @@ def test_lsa_single(run):
     assert out["sigma_r"] == pytest.approx(0.0400835, rel=1e-5)
     assert out["sigma_i"] == pytest.approx(0.2834511, rel=1e-5)
     full = _json(run("lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "635", "--model", "full", "--json"))
-    assert full["sigma_r"] == pytest.approx(dispersion.growth_rate(1.5, 0.3, 635, "full").real, rel=1e-9)
+    assert full["sigma_r"] == pytest.approx(dispersion.lsa_sigma(1.5, 0.3, 635, "full").real, rel=1e-9)
 
 
 def test_lsa_range_and_plot(run, tmp_path):
@@ -54,13 +54,13 @@ def test_critical(run, tmp_path):
     assert len(out["rows"]) == 4 and png.stat().st_size > 1000
 
 
-def test_critical_dispatches_through_registry(run):
-    dispersion.register_critical_model("test-exact", lambda E, alpha, **kw: 100.0 * E)
-    try:
-        out = _json(run("critical", "--E", "1.5", "--alpha", "0.3", "--model", "test-exact", "--json"))
-        assert out["mu_cri1"] == 150.0
-    finally:
-        dispersion.CRITICAL_MODELS.pop("test-exact")
+def test_critical_dispatches_through_its_model_table(run, monkeypatch):
+    from elastoquincke.cli import theory as cli_theory
+
+    monkeypatch.setitem(cli_theory.CRITICAL_MODELS, "exact", lambda E, alpha, **kw: 100.0 * E)
+    out = _json(run("critical", "--E", "1.5", "--alpha", "0.3", "--model", "exact", "--json"))
+    assert out["mu_cri1"] == 150.0
+    assert set(cli_theory.CRITICAL_MODELS) == {"leading-order", "full", "exact"}
 
 
 def test_rigid_rod(run):

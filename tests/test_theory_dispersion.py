@@ -75,7 +75,7 @@ def test_oscillatory_root_tends_to_neutral_mode_at_large_mu():
     # as mu -> infinity the filament torque / particle torque ~ mu^(-1/4) -> 0 and the root tends to the
     # neutral lone-sphere root sigma_1 = 0 from the unstable side (sigma_r, sigma_i -> 0+), not to
     # kappa (E^2 - 1) = 0.88 (leading-order; |sigma| < 1e-3 at mu = 1e5)
-    s = dispersion.growth_rate(1.5, 0.3, 1e5, "leading-order")
+    s = dispersion.lsa_sigma(1.5, 0.3, 1e5, "leading-order")
     assert 0 < s.real < 1e-3 and 0 < s.imag < 1e-3
 
 
@@ -83,10 +83,12 @@ def test_oscillatory_root_tends_to_neutral_mode_at_large_mu():
 def test_critical_mu_is_a_zero_of_sigma_r(model):
     mu_c = dispersion.critical_mu(1.5, 0.3, model)
     # sigma_r(mu_cri1) = 0 (abs 1e-9), negative just below, positive just above (§4.3 definition)
-    assert abs(dispersion.growth_rate(1.5, 0.3, mu_c, model).real) < 1e-9
-    assert dispersion.growth_rate(1.5, 0.3, 0.98 * mu_c, model).real < 0
-    assert dispersion.growth_rate(1.5, 0.3, 1.02 * mu_c, model).real > 0
-    assert dispersion.CRITICAL_MODELS[model](1.5, 0.3) == pytest.approx(mu_c, rel=1e-9)
+    assert abs(dispersion.lsa_sigma(1.5, 0.3, mu_c, model).real) < 1e-9
+    assert dispersion.lsa_sigma(1.5, 0.3, 0.98 * mu_c, model).real < 0
+    assert dispersion.lsa_sigma(1.5, 0.3, 1.02 * mu_c, model).real > 0
+    from elastoquincke.cli.theory import CRITICAL_MODELS
+
+    assert CRITICAL_MODELS[model](1.5, 0.3) == pytest.approx(mu_c, rel=1e-9)
 
 
 def test_critical_mu_values():
@@ -105,7 +107,7 @@ def test_fig13_trends():
     # sigma_i > 0 (both models, mu in [100, 900])
     mus = np.linspace(100, 900, 9)
     for model in dispersion.MODELS:
-        s = dispersion.growth_rate_curve(1.5, 0.3, mus, model)
+        s = dispersion.lsa_sigma_curve(1.5, 0.3, mus, model)
         assert np.all(np.diff(s.real) > 0) and np.all(s.imag > 0)
         assert s.real[0] < 0 < s.real[-1]
 
@@ -120,23 +122,18 @@ def test_fig14_trend():
 def test_no_crossing_gives_nan():
     # full model above the rigid-rod threshold (alpha = 0.5: E_cri^rod = 1.348): no oscillatory root
     assert math.isnan(dispersion.critical_mu(1.5, 0.5, "full"))
-    assert np.isnan(dispersion.growth_rate(1.5, 0.5, 100.0, "full").real)
+    assert np.isnan(dispersion.lsa_sigma(1.5, 0.5, 100.0, "full").real)
 
 
-def test_registry_and_bad_model():
-    seen = {}
+def test_theory_does_not_import_stability_and_bad_model():
+    import subprocess
+    import sys
 
-    def fake(E, alpha, *, eps=0.01, R=None, S=None):
-        seen["args"] = (E, alpha, eps)
-        return 42.0
-
-    dispersion.register_critical_model("test-fake", fake)
-    try:
-        assert dispersion.critical_model("test-fake")(1.5, 0.3) == 42.0
-    finally:
-        dispersion.CRITICAL_MODELS.pop("test-fake")
-    with pytest.raises(ParameterError, match="model"):
-        dispersion.critical_model("nope")
+    # the critical-mu models are listed in one place (the `critical` command); theory/ stands alone
+    code = ("import sys, elastoquincke.theory.dispersion, elastoquincke.theory.design; "
+            "print(any(m.startswith('elastoquincke.stability') for m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
     with pytest.raises(ParameterError, match="model"):
         dispersion.find_roots(P_REF, "nope")
 

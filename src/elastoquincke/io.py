@@ -11,24 +11,36 @@ Layout of a run file (see docs/conventions.md):
   and its message.
 
 Records are buffered in memory and flushed to disk at every checkpoint, so memory stays bounded whatever
-``t_end`` is, and a run that is killed keeps everything up to its last checkpoint.
+``t_end`` is, and a run that is killed keeps everything up to its last checkpoint; :func:`open_run`
+reads it (attributes ``partial``, ``t_reached``, status ``interrupted``). The file guarantees (one writer
+per run, nothing replaced unless asked, what resume does) are in docs/simulator.md, "Files".
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import h5netcdf
-import h5py
 import numpy as np
-import xarray as xr
 
+from ._files import atomic_path, is_locked
 from ._version import __version__
 from .params import Numerics, Params
 
-__all__ = ["VARIABLES", "series_names", "MemoryWriter", "NetCDFWriter", "run_attrs", "read_run_attrs"]
+if TYPE_CHECKING:
+    import xarray as xr
+
+# h5py, h5netcdf and xarray are imported where they are used: a run imports h5py only (its parts and
+# its merged file), and xarray (with pandas) only when a Dataset is built or a file is read
+
+__all__ = [
+    "VARIABLES", "series_names", "MemoryWriter", "NetCDFWriter", "run_attrs", "read_run_attrs",
+    "open_run", "load_state", "parts_dir", "has_run_data", "NotARunError",
+]
+
+
+class NotARunError(ValueError):
+    """A file that is not an elastoquincke run file (e.g. a sweep's ``summary.nc``)."""
 
 #: long names of every output variable (all dimensionless: units "1")
 VARIABLES: dict[str, str] = {
@@ -67,11 +79,17 @@ def series_names(model: str) -> list[str]:
 
 
 def run_attrs(params: Params, numerics: Numerics, model: str) -> dict[str, Any]:
-    """Global attributes: every parameter, the derived groups, the model and the package version."""
+    """Global attributes: every parameter, the derived groups, the model and the package version.
+
+    ``save_spacing`` and ``shape_spacing`` are the time between saved samples and shapes the data
+    really have: ``save_every`` and ``shape_every`` as requested, rounded to whole numbers of steps."""
     attrs: dict[str, Any] = {}
     for key, val in {**params.to_dict(), **numerics.to_dict()}.items():
         attrs[key] = int(val) if isinstance(val, bool) else val
     attrs.update(params.derived())
+    # the spacing the data have (save_every and shape_every are rounded to whole numbers of steps)
+    attrs.update(save_spacing=numerics.save_stride * numerics.dt,
+                 shape_spacing=numerics.shape_stride * numerics.dt)
     attrs.update(model=model, elastoquincke_version=__version__, status="running", message="")
     attrs["title"] = "elastoquincke run: Quincke sphere with an elastic filament"
     attrs["references"] = (
@@ -236,25 +254,22 @@ class NetCDFWriter(_Writer):
                         self.s, self.attrs, state)
         self.n_parts += 1
 
-    def finish(self, status: str, message: str, state=None) -> xr.Dataset | None:
+    def finish(self, status: str, message: str, state=None) -> list[dict[str, Any]] | None:
         """Write the last part, then merge all parts into the final file.
 
-        Returns the run as an in-memory Dataset when it is small (read from the parts before they are
-        merged, which saves reading the final file back), else None.
+        Returns the content of the parts (read before they are merged, which saves reading the final
+        file back) when the run is small, else None; ``_dataset_from_parts(pieces)`` with
+        :attr:`attrs` makes the Dataset of it (importing xarray only then).
         """
         self.attrs.update(status=status, message=message)
         if state is not None and (self.series.rows or self.shapes or self.n_parts == 0):
             self._write_part(state)
         files = _part_files(self.parts)
-        ds = None
+        pieces = None
         if sum(fp.stat().st_size for fp in files) < LOAD_LIMIT_BYTES:
-            ds = _dataset_from_parts([_read_raw_part(fp) for fp in files])
-            ds.attrs.update(self.attrs)
+            pieces = [_read_raw_part(fp) for fp in files]
         merge_parts(self.parts, self.path, attrs=self.attrs)
-        return ds
-
-    def abort(self) -> None:  # nothing is held open between parts
-        pass
+        return pieces
 
 
 def parts_dir(path: str | Path) -> Path:
@@ -282,6 +297,8 @@ def _attrs_dict(obj) -> dict[str, Any]:
     """HDF5 attributes as plain Python values (netCDF stores scalars as 1-element arrays)."""
     out = {}
     for k, v in obj.attrs.items():
+        if k.startswith("_"):  # netCDF's own attributes (_NCProperties, …): never copied, never rewritten
+            continue
         if isinstance(v, bytes):
             v = v.decode()
         elif isinstance(v, np.ndarray) and v.size == 1 and k not in ("x_p", "U"):
@@ -294,11 +311,16 @@ def _attrs_dict(obj) -> dict[str, Any]:
 
 
 def _write_raw_part(final: Path, names, data, shape_t, shapes, s, attrs, state) -> None:
-    """One part: plain HDF5 (fast to write), under a temporary name, then renamed."""
+    """One part: plain HDF5 (fast to write), under a temporary name, then renamed.
+
+    Whatever fails while writing (a full disk, Ctrl-C), the temporary file is removed: a part is whole
+    or absent.
+    """
     import json
 
-    tmp = final.with_suffix(".tmp")
-    with h5py.File(tmp, "w") as f:
+    import h5py
+
+    with atomic_path(final) as tmp, h5py.File(tmp, "w") as f:
         d = f.create_dataset("series", data=data.reshape(-1, len(names)))
         d.attrs["names"] = json.dumps(list(names))
         if s is not None:
@@ -308,11 +330,12 @@ def _write_raw_part(final: Path, names, data, shape_t, shapes, s, attrs, state) 
         for key, val in attrs.items():
             f.attrs[key] = val
         _save_state_h5py(f.create_group("checkpoint"), state)
-    os.replace(tmp, final)
 
 
 def _read_raw_part(path: Path) -> dict[str, Any]:
     import json
+
+    import h5py
 
     with h5py.File(path, "r") as f:
         out = {
@@ -327,6 +350,8 @@ def _read_raw_part(path: Path) -> dict[str, Any]:
 
 def _netcdf_to_part(path: Path, part: Path) -> None:
     """The content of a merged run file as part 0 of a continued run."""
+    import h5py
+
     with h5py.File(path, "r") as f:
         attrs = _attrs_dict(f)
         model = str(attrs.get("model", "full"))
@@ -341,6 +366,8 @@ def _netcdf_to_part(path: Path, part: Path) -> None:
 
 
 def _netcdf_variables(out, names, n_t, s, n_sh) -> None:
+    import h5py
+
     dims: dict[str, int] = {"t": n_t}
     if s is not None:
         dims.update(t_shape=n_sh, s=s.size, component=2)
@@ -363,6 +390,9 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
     """
     import shutil
 
+    import h5netcdf
+    import h5py
+
     files = _part_files(parts)
     if not files:
         raise ValueError(f"no part files in {parts}")
@@ -374,8 +404,7 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
             names = __import__("json").loads(f["series"].attrs["names"])
             s = np.array(f["s"]) if "s" in f else None
             base_attrs = _attrs_dict(f)
-    tmp = path.with_name(path.name + ".tmp")
-    with h5netcdf.File(tmp, "w") as out:
+    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as out:
         _netcdf_variables(out, names, n_t, s, n_sh)
         i = j = 0
         for fp in files:
@@ -394,7 +423,6 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
         save_state(out.create_group("checkpoint"), state)
         for key, val in {**base_attrs, **(attrs or {})}.items():
             out.attrs[key] = val
-    os.replace(tmp, path)
     shutil.rmtree(parts)
     return path
 
@@ -467,6 +495,8 @@ def _state_from_h5(grp):
 
 def load_state(path: str | Path):
     """(state, attrs) of the last checkpoint of a run: its part files if it never finished, else its file."""
+    import h5py
+
     path = Path(path)
     parts = parts_dir(path)
     src = _part_files(parts)[-1] if parts.exists() and _part_files(parts) else path
@@ -488,21 +518,68 @@ def open_run(path: str | Path, *, lazy: bool | None = None) -> xr.Dataset:
     """Open a run file as an :class:`xarray.Dataset`.
 
     Small files are loaded and closed at once, so that the file can be resumed or rewritten in the same
-    process; files over :data:`LOAD_LIMIT_BYTES` (or ``lazy=True``) are opened lazily. A run that is
-    still going, or was killed, is read from its part files.
+    process; files over :data:`LOAD_LIMIT_BYTES` (or ``lazy=True``) are opened lazily.
+
+    A run that is still going, or was killed, has no merged file yet: it is read from its part files
+    ``<path>.parts/`` (everything up to its last checkpoint). Its attributes then say so: ``partial = 1``,
+    ``t_reached`` (the last time kept), ``status = "running"`` while a live process still writes it,
+    else ``"interrupted"`` (it was killed), and a ``message`` saying how far it got and how to continue.
+
+    Raises :class:`FileNotFoundError` when neither the file nor parts exist, and :class:`NotARunError`
+    for a netCDF file that is not a run (no ``t`` and ``omega``).
     """
+    import xarray as xr
+
     path = Path(path)
     parts = parts_dir(path)
-    if parts.exists() and _part_files(parts):
-        return _dataset_from_parts([_read_raw_part(fp) for fp in _part_files(parts)])
+    if parts.is_dir() and _part_files(parts):
+        ds = _dataset_from_parts([_read_raw_part(fp) for fp in _part_files(parts)])
+        _mark_partial(ds, path)
+        return ds
+    if not path.exists():
+        raise FileNotFoundError(f"{path} does not exist (nor parts of a killed run, {parts.name}/)")
+    if path.is_dir():
+        raise NotARunError(f"{path} is a directory, not a run file")
     if lazy is None:
         lazy = path.stat().st_size > LOAD_LIMIT_BYTES
-    if lazy:
-        return xr.open_dataset(path, engine="h5netcdf")
-    return xr.load_dataset(path, engine="h5netcdf")
+    try:
+        ds = xr.open_dataset(path, engine="h5netcdf") if lazy else xr.load_dataset(path, engine="h5netcdf")
+    except (OSError, ValueError) as exc:
+        raise NotARunError(f"{path} is not a readable netCDF run file: {exc}") from None
+    if "t" not in ds.variables or "omega" not in ds.variables:
+        ds.close()
+        raise NotARunError(
+            f"{path} is not an elastoquincke run file (no t and omega variables"
+            + ("; it looks like a sweep table" if "point" in ds.dims else "") + ")"
+        )
+    return ds
+
+
+def _mark_partial(ds: xr.Dataset, path: Path) -> None:
+    """Attributes of a run read from its parts: how far it got, whether it is live or was killed."""
+    t = ds["t"].values
+    t_reached = float(t[-1]) if t.size else float("nan")
+    t_end = ds.attrs.get("t_end", float("nan"))
+    ds.attrs["partial"] = 1
+    ds.attrs["t_reached"] = t_reached
+    if ds.attrs.get("status") != "running":  # an interrupted or blown-up run whose merge did not finish
+        return
+    if is_locked(path):
+        ds.attrs["message"] = (
+            f"still running (another process is writing it): data up to t = {t_reached:.6g} of "
+            f"t_end = {t_end:g} so far"
+        )
+    else:
+        ds.attrs["status"] = "interrupted"
+        ds.attrs["message"] = (
+            f"killed before it finished: data up to its last checkpoint, t = {t_reached:.6g} of "
+            f"t_end = {t_end:g}, kept in {parts_dir(path).name}/; continue with resume() / --resume"
+        )
 
 
 def _dataset_from_parts(pieces: list[dict[str, Any]]) -> xr.Dataset:
+    import xarray as xr
+
     names = pieces[0]["names"]
     data = np.concatenate([p["series"] for p in pieces], axis=0)
     coords: dict[str, Any] = {"t": ("t", data[:, 0], _meta("t"))}

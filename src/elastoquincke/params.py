@@ -26,6 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from .numerics.registry import scheme_names
+
 __all__ = [
     "ParameterError",
     "Params",
@@ -33,19 +35,26 @@ __all__ = [
     "load_toml",
     "MIN_GRID_POINTS",
     "SCHEMES",
+    "STOP_RULES",
 ]
 
 #: Smallest grid the finite-difference stencils of the filament allow: the one-sided fourth-derivative
 #: stencils near each end use six points and the interior equations need at least two interior nodes.
 MIN_GRID_POINTS = 9
 
-#: Time schemes the simulator knows: ``"bdf2"`` (second order, tension implicit:
-#: :mod:`elastoquincke.numerics.bdf2`) and ``"paper"`` (Appendix A: backward Euler, lagged tension:
-#: :mod:`elastoquincke.numerics.stepper`).
-SCHEMES = ("bdf2", "paper")
+#: Time schemes the simulator knows, from the scheme table of :mod:`elastoquincke.numerics.registry`
+#: (``"bdf2"``: second order, tension implicit; ``"paper"``: Appendix A, backward Euler, lagged tension).
+SCHEMES = scheme_names()
+#: Values of Numerics.stop: run to t_end, or stop as soon as the run's regime is decided.
+STOP_RULES = ("t_end", "decided")
 
 #: eps must keep c = 1 + 2 log(eps) < 0, i.e. eps < exp(-1/2).
 EPS_MAX = math.exp(-0.5)
+
+#: Largest field strength E/E_cri accepted: the paper works at E of order 1 (Ē <= 3); beyond 1e4 the
+#: Quincke rate kappa*sqrt(E**2 - 1) (eq. non_omega_QR) would need time steps below 1e-5 and the dipole
+#: scale overflows long before E = 1e308.
+E_MAX = 1e4
 
 
 class ParameterError(ValueError):
@@ -125,7 +134,7 @@ class Params:
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
         set_("E", _number("E", self.E, "field strength / Quincke threshold field"))
-        _check("E", self.E, "field strength / Quincke threshold field", ge=0)
+        _check("E", self.E, "field strength / Quincke threshold field", ge=0, le=E_MAX)
         set_("mu", _number("mu", self.mu, "elasto-electro-viscous number"))
         _check("mu", self.mu, "elasto-electro-viscous number", gt=0)
         set_("alpha", _number("alpha", self.alpha, "sphere radius / filament length"))
@@ -149,7 +158,7 @@ class Params:
             )
         set_("beta_p", _number("beta_p", self.beta_p, "inextensibility penalty"))
         _check("beta_p", self.beta_p, "inextensibility penalty", ge=0)
-        try:
+        try:  # with E <= E_MAX, an overflow here comes from alpha and mu
             scale_ok = math.isfinite(self.kappa**2 * self.eta * max(self.E, 1.0) * self.alpha)
         except OverflowError:
             scale_ok = False
@@ -230,6 +239,21 @@ class Numerics:
         tension lagged), compiled with numba (:mod:`elastoquincke.numerics.fast`), first order.
     max_inextensibility_error
         A run stops (status ``"blown_up"``) when max_s | |r_s| - 1 | exceeds this.
+    stop
+        When the run ends. ``"t_end"`` (default): at ``t_end``. ``"decided"``: as soon as the regime
+        classifier (:func:`elastoquincke.analysis.classify`, through
+        :class:`elastoquincke.analysis.StopWhenDecided`) classifies the samples so far — a stationary
+        state decayed below the zero tolerance or decaying at a well-fitted negative growth rate,
+        spinning converged, or a periodic state repeating over 5 periods — and at ``t_end`` at the
+        latest. The status stays ``"completed"``; the file's ``stopped_when_decided`` attribute holds
+        the regime and the classifier's reason and ``t_stopped`` the time (``docs/analysis.md``).
+    rtol, atol
+        Error tolerances of the step-size control of ``scheme="bdf2-adaptive"`` (in the manner of
+        ``scipy.integrate.solve_ivp``; the other schemes ignore them): a step is accepted when its
+        estimated local error is at most atol + rtol·m in every controlled unknown (θ, P_Q, P_3, the
+        filament shape; m its largest magnitude so far). There ``dt`` is the first step and the unit
+        of the time grid on which samples lie (``save_every`` is rounded to a multiple of it); no step
+        is longer than ``save_every`` (:mod:`elastoquincke.numerics.bdf2_adaptive`).
     """
 
     n: int = 201
@@ -241,6 +265,9 @@ class Numerics:
     theta0: float = 0.0
     scheme: str = "bdf2"
     max_inextensibility_error: float = 0.05
+    stop: str = "t_end"
+    rtol: float = 1e-3
+    atol: float = 1e-8
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -271,8 +298,16 @@ class Numerics:
         _check("max_inextensibility_error", self.max_inextensibility_error, "blow-up threshold", gt=0)
         if self.scheme not in SCHEMES:
             raise ParameterError(f"scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
+        if self.stop not in STOP_RULES:
+            raise ParameterError(f"stop (when the run ends) must be one of {', '.join(STOP_RULES)}, "
+                                 f"got {self.stop!r}")
         if self.dt > self.t_end:
             raise ParameterError(f"dt (time step) must be <= t_end ({self.t_end:g}), got {self.dt:g}")
+        # step-size control of scheme="bdf2-adaptive" (numerics/bdf2_adaptive.py); other schemes ignore
+        set_("rtol", _number("rtol", self.rtol, "relative error tolerance per step"))
+        _check("rtol", self.rtol, "relative error tolerance per step", gt=0, lt=1)
+        set_("atol", _number("atol", self.atol, "absolute error tolerance per step"))
+        _check("atol", self.atol, "absolute error tolerance per step", gt=0)
 
     @property
     def save_stride(self) -> int:
@@ -307,9 +342,17 @@ def _build(cls, values: dict[str, Any], where: str):
         raise ParameterError(
             f"unknown key(s) {', '.join(unknown)} in {where}; allowed: {', '.join(sorted(names))}"
         )
+    required = [f.name for f in dataclasses.fields(cls)
+                if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING]
+    missing = [k for k in required if k not in values]
+    if missing:
+        raise ParameterError(
+            f"{where}: missing required parameter(s) {', '.join(missing)} (give them in the file or as "
+            f"{', '.join('--' + k for k in missing)})"
+        )
     try:
         return cls(**values)
-    except TypeError as exc:  # missing required fields
+    except TypeError as exc:  # pragma: no cover - every field is checked above
         raise ParameterError(f"{where}: {exc}") from None
 
 

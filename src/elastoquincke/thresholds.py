@@ -1,4 +1,5 @@
-"""Thresholds from sweeps: μ̄_cri1 (Hopf onset) and μ̄_cri2 (oscillation → steady spinning), Fig. 6.
+"""Thresholds from sweeps: μ̄_cri1 (Hopf onset) and μ̄_cri2 (oscillation → steady spinning), Fig. 6;
+and μ̆_cri2 of the two-rod minimal model (§5.3) by bisection (:func:`find_mu_cri2`).
 
 Method
 ------
@@ -40,18 +41,20 @@ from typing import Any
 
 import numpy as np
 
-from .params import ParameterError
+from ._files import atomic_write_text as _atomic_write_text
+from ._json import json_safe as _json_safe
+from .minimal import regime_at
+from .params import ParameterError, Params, _check, _number
 from .sweep import (
     Point,
     Store,
     SweepRunner,
-    _atomic_write_text,
-    _json_safe,
     canonical,
     default_cache_dir,
     run_points,
     run_sweep,
 )
+from .theory.minimal_lsa import spinning_fold, spinning_state
 
 __all__ = [
     "Threshold",
@@ -65,6 +68,8 @@ __all__ = [
     "locate_thresholds",
     "critical_mu_growth",
     "refine_brackets",
+    "Cri2Result",
+    "find_mu_cri2",
 ]
 
 Side = Callable[[Mapping[str, Any]], "str | None"]
@@ -456,3 +461,112 @@ def critical_mu_growth(
     finally:
         if own:
             runner.close()
+
+
+# --------------------------------------------------------------------------------------------------
+# the minimal model (§5.3): μ̆_cri2 by bisection over simulations
+# --------------------------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Cri2Result:
+    """μ̆_cri2 bracket ``(lo, hi)``: ``lo`` ends in ``below`` and ``hi`` in ``above``."""
+
+    lo: float
+    hi: float
+    below: str
+    above: str
+    initial: str
+    t_end: float
+    evaluations: int
+
+    @property
+    def mu_cri2(self) -> float:
+        return 0.5 * (self.lo + self.hi)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "mu_cri2": self.mu_cri2,
+            "mu_cri2_bracket": [self.lo, self.hi],
+            "below": self.below,
+            "above": self.above,
+            "initial": self.initial,
+            "t_end": self.t_end,
+            "evaluations": self.evaluations,
+        }
+
+
+def find_mu_cri2(
+    E: float,
+    alpha: float,
+    *,
+    lo: float = 3500.0,
+    hi: float = 5000.0,
+    tol: float = 1.0,
+    t_end: float = 6000.0,
+    initial: str = "paper",
+    progress=None,
+    sim_kwargs: Mapping[str, Any] | None = None,
+    **kw,
+) -> Cri2Result:
+    """Bisection for μ̆_cri2, where the wiggling limit cycle gives way to steady spinning.
+
+    ``lo`` must end oscillating and ``hi`` spinning (checked). With ``initial="paper"`` this is the
+    paper's μ̆_cri2 (≈ 4300; we find 4394.02); with ``initial="spinning"`` each run starts on the
+    stable spinning state of its μ̆ (below the fold, where there is none, on the fold's state with the
+    dipole rescaled by η̄) and the bisection instead finds where steady spinning stops persisting —
+    the lower end of the hysteresis loop, by simulation, to compare with the fold μ̆_sn of
+    :func:`elastoquincke.theory.minimal_lsa.spinning_fold` (docs/minimal.md).
+    ``sim_kwargs`` go to :func:`~elastoquincke.minimal.simulate_minimal` (e.g. ``eps_P``, ``rtol``);
+    ``**kw`` to Params. Each run is classified by :func:`elastoquincke.minimal.classify_minimal` (the
+    shared classifier of :mod:`elastoquincke.analysis`); ``progress(mu, regime)`` is called after each.
+    """
+    sk = dict(sim_kwargs or {})
+    for name, v in (("lo", lo), ("hi", hi), ("tol", tol), ("t_end", t_end)):
+        _check(name, _number(name, v, "bisection setting"), "bisection setting", gt=0)
+    if hi <= lo:
+        raise ParameterError(f"hi ({hi:g}) must be > lo ({lo:g})")
+    mk = lambda m: Params(E=E, mu=m, alpha=alpha, **kw)  # noqa: E731
+    if initial == "spinning":
+
+        fold = spinning_fold(E, alpha, **kw)
+        if fold is None:
+            raise ParameterError("no spinning state exists for these parameters")
+        fold_eta = Params(E=E, mu=fold.mu, alpha=alpha, **kw).eta
+
+        def run(m):
+            p = mk(m)
+            st = spinning_state(p)
+            if st is not None:
+                init: Any = "spinning"
+            else:  # below the fold: start from the fold's spinning state, dipole rescaled by η̄
+                b = fold.body_state(0.0)
+                sc = p.eta / fold_eta
+                init = {"theta": 0.0, "theta1": b["theta1"], "P_Q": sc * b["P_Q"], "P_3": sc * b["P_3"]}
+            return regime_at(p, t_end=t_end, initial=init, **sk)
+    else:
+        run = lambda m: regime_at(mk(m), t_end=t_end, initial=initial, **sk)  # noqa: E731
+    r_lo = run(lo)
+    if progress is not None:
+        progress(lo, r_lo)
+    r_hi = run(hi)
+    if progress is not None:
+        progress(hi, r_hi)
+    n = 2
+    good_lo = ("oscillating",)
+    if r_lo not in good_lo or r_hi != "spinning":
+        raise ParameterError(
+            f"bracket [{lo:g}, {hi:g}] does not straddle mu_cri2: got {r_lo!r} at lo and {r_hi!r} at hi"
+        )
+    below = r_lo
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        r = run(mid)
+        n += 1
+        if progress is not None:
+            progress(mid, r)
+        if r == "spinning":
+            hi = mid
+        elif r in good_lo:
+            lo, below = mid, r
+        else:
+            raise ParameterError(f"at mu={mid:g} the run ended {r!r}; increase t_end (now {t_end:g})")
+    return Cri2Result(lo, hi, below, "spinning", initial, t_end, n)

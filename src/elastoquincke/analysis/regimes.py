@@ -18,9 +18,15 @@ arguments; defaults in brackets, documented in ``docs/analysis.md``):
    half-ranges) — the oscillation may be about a nonzero mean.
 5. **spinning** if v < ``spin_rtol`` [1e-3] and Ω is not oscillating with growing amplitude
    (a constant approached monotonically or through a decaying oscillation).
-6. **stationary** if Ω decays: the growth fit (:func:`~.signals.growth_rate`) gives σ_r < 0 with
-   σ_r + 3·stderr < 0, the last window has max |Ω| < ``decay_frac`` [1e-2] × max |Ω| of the run,
-   and |Ω| is still decreasing across the last window.
+6. **stationary** if Ω decays: the growth fit (:func:`~.signals.fit_growth_rate`) gives σ_r < 0
+   with σ_r + 3·stderr < 0, |Ω| is still decreasing across the last window, and either
+
+   a. the last window has max |Ω| < ``decay_frac`` [1e-2] × max |Ω| of the run, or
+   b. the decay is well fitted: the fit window reaches into the final 2 × ``window_frac`` of the
+      run and spans at least ``decay_efolds`` [2] e-folds, |σ_r|·(t_fit,end - t_fit,start) ≥ 2
+      (the linear decay towards Ω = 0 is established; the perturbation keeps falling at σ_r).
+
+   The reason gives σ_r, its standard error and the fit window.
 7. otherwise **undecided**: "still growing: run longer", "still decaying: run longer",
    "oscillation decaying towards a constant: run longer", "peaks not yet converged: run longer
    (…)" or "too few periods: run longer".
@@ -39,14 +45,15 @@ from .signals import (
     WINDOW_FRAC,
     as_series,
     cycle_amplitudes,
-    growth_rate,
+    fit_growth_rate,
     last_window,
     local_peaks,
     mean_between,
     periodic_state,
 )
 
-__all__ = ["REGIMES", "Classification", "classify", "ZERO_TOL", "SPIN_RTOL", "CONST_FLOOR", "DECAY_FRAC"]
+__all__ = ["REGIMES", "Classification", "classify", "ZERO_TOL", "SPIN_RTOL", "CONST_FLOOR", "DECAY_FRAC",
+           "DECAY_EFOLDS", "MIN_SAMPLES"]
 
 REGIMES = ("stationary", "oscillating", "spinning", "undecided")
 
@@ -58,6 +65,8 @@ SPIN_RTOL = 1e-3
 CONST_FLOOR = 1e-8
 #: A decaying Ω must have fallen below DECAY_FRAC × its maximum to be called stationary.
 DECAY_FRAC = 1e-2
+#: A well-fitted decay must span at least DECAY_EFOLDS e-folds, |sigma_r| (t_fit,end - t_fit,start).
+DECAY_EFOLDS = 2.0
 #: Fewest samples to classify at all.
 MIN_SAMPLES = 20
 
@@ -91,6 +100,7 @@ def classify(
     spin_rtol: float = SPIN_RTOL,
     const_floor: float = CONST_FLOOR,
     decay_frac: float = DECAY_FRAC,
+    decay_efolds: float = DECAY_EFOLDS,
     n_periods: int = N_PERIODS,
     period_rtol: float = PERIOD_RTOL,
     min_samples: int = MIN_SAMPLES,
@@ -144,7 +154,7 @@ def classify(
         return Classification("spinning", f"omega -> {w_mean:.6g} (relative variation {rel_var:.1e} < "
                               f"{spin_rtol:g} over the last {100 * window_frac:g}% of the run)", details)
 
-    gf = growth_rate(t, omega, kappa=kappa, window_frac=window_frac)
+    gf = fit_growth_rate(t, omega, kappa=kappa, window_frac=window_frac)
     details.update(growth_rate=gf.rate, growth_rate_stderr=gf.stderr)
     half = tw.size // 2
     still_decreasing = half >= 2 and np.max(np.abs(w[half:])) < np.max(np.abs(w[:half]))
@@ -152,11 +162,16 @@ def classify(
         math.isfinite(gf.rate)
         and gf.rate < 0
         and (not math.isfinite(gf.stderr) or gf.rate + 3 * gf.stderr < 0)
-        and w_absmax < decay_frac * run_absmax
         and still_decreasing
     ):
-        return Classification("stationary", f"decaying: growth rate {gf.rate:.4g} +- {gf.stderr:.1g}, "
-                              f"max |omega| fell to {w_absmax / run_absmax:.1e} of its maximum", details)
+        fell = w_absmax < decay_frac * run_absmax
+        efolds = -gf.rate * (gf.t_end - gf.t_start)
+        well_fitted = gf.t_end >= t[-1] - 2 * window_frac * (t[-1] - t[0]) and efolds >= decay_efolds
+        if fell or well_fitted:
+            return Classification("stationary", f"decaying: growth rate {gf.rate:.4g} +- {gf.stderr:.1g} "
+                                  f"fitted over t = {gf.t_start:.4g} ... {gf.t_end:.4g} ({efolds:.3g} "
+                                  f"e-folds), max |omega| fell to {w_absmax / run_absmax:.1e} of its "
+                                  "maximum", details)
 
     # ---- undecided: say why
     if math.isfinite(trend):

@@ -7,8 +7,12 @@ of Zhu & Stone (JFM) and are written out in ``docs/analysis.md``:
 * :func:`local_peaks` — local maxima of x (``kind="max"``), of -x (``"min"``) or of |x| (``"abs"``),
   each refined by the parabola through the top sample and its two neighbours (the paper's local
   peaks Ω^lpk, Fig. 4a).
-* :func:`growth_rate` — σ_r from a least-squares fit of log|peak| against peak time over the linear
-  phase, chosen automatically (the inset of Fig. 4a), and σ_i = 2π / (mean peak spacing) there.
+* :func:`parabola_vertex` — the vertex of the parabola through three samples (any spacing): the
+  one peak refinement of the package (of Ω(t), and of any sampled curve such as 𝒰(μ̄)).
+* :func:`fit_growth_rate` — σ_r from a least-squares fit of log|peak| against peak time over the
+  linear phase, chosen automatically (the inset of Fig. 4a), and σ_i = 2π / (mean peak spacing)
+  there; :func:`fit_growth_rate_between` — the same fit over all peaks in a window the caller
+  chooses.
 * :func:`periodic_state` — period, amplitude Ω^mag = (max - min)/2 and mean over the last whole
   periods, with a convergence check of peak spacing and peak values.
 """
@@ -25,7 +29,9 @@ __all__ = [
     "GrowthFit",
     "PeriodicState",
     "local_peaks",
-    "growth_rate",
+    "parabola_vertex",
+    "fit_growth_rate",
+    "fit_growth_rate_between",
     "periodic_state",
     "cycle_amplitudes",
     "interp_quadratic",
@@ -108,8 +114,17 @@ class Peaks:
         return Peaks(self.t[mask], self.value[mask], self.index[mask], self.kind)
 
 
-def _vertex(t: np.ndarray, y: np.ndarray, i: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Vertex of the parabola through (t, y) at samples i-1, i, i+1 (any spacing)."""
+def parabola_vertex(t, y, i) -> tuple[np.ndarray, np.ndarray]:
+    """Vertex (t_v, y_v) of the parabola through (t, y) at samples i-1, i, i+1 (any spacing).
+
+    ``i`` is an index or an array of indices with 1 <= i <= len(t) - 2. The vertex time is kept
+    inside [t[i-1], t[i+1]] (a straight line gives t[i], y[i]); at a sampled maximum or minimum it
+    lies inside anyway. For a smooth curve sampled every h the error is O(h^2) in t_v and O(h^3)
+    in y_v.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    i = np.asarray(i, dtype=int)
     u0 = t[i - 1] - t[i]
     u2 = t[i + 1] - t[i]
     d0 = y[i - 1] - y[i]
@@ -155,7 +170,7 @@ def local_peaks(t, x, kind: str = "max") -> Peaks:
     tp = 0.5 * (t[s] + t[e])
     yp = y[idx].copy()
     if np.any(single):
-        tv, yv = _vertex(t, y, s[single])
+        tv, yv = parabola_vertex(t, y, s[single])
         tp[single] = tv
         yp[single] = yv
     if kind == "max":
@@ -240,7 +255,7 @@ def _ols(t: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
 # ---- growth rate ------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class GrowthFit:
-    """Result of :func:`growth_rate`.
+    """Result of :func:`fit_growth_rate` and :func:`fit_growth_rate_between`.
 
     ``rate`` σ_r (negative when decaying) and ``stderr`` its ordinary-least-squares standard error;
     ``frequency`` σ_i = 2π / (mean spacing of same-sign peaks) in the window (0 for the
@@ -356,7 +371,7 @@ def _fit_samples(t, x, i0: int, i1: int, branch: str, note: str, rate_rtol: floa
                      "correlation of successive residuals")
 
 
-def growth_rate(
+def fit_growth_rate(
     t,
     x,
     *,
@@ -524,6 +539,36 @@ def growth_rate(
     freq = float(2.0 * math.pi * (tw.size - 1) / (lag * (tw[-1] - tw[0])))
     return GrowthFit(rate, stderr, freq, float(tw[0]), float(tw[-1]), int(tw.size), "peaks", icpt, branch,
                      "", tw, vw)
+
+
+def fit_growth_rate_between(t, x, t_start: float, t_stop: float | None = None, *, kind: str = "max",
+                            min_peaks: int = 3) -> GrowthFit:
+    """σ_r and σ_i from every local peak of x in a window the caller chooses (no automatic window).
+
+    The samples in [``t_start``, ``t_stop``] (default: to the end) are kept, their local peaks found
+    and parabola-refined (:func:`local_peaks`, ``kind`` ``"max"``, ``"min"`` or ``"abs"``); peaks on
+    the wrong side of 0 (``"max"``: value ≤ 0, ``"min"``: ≥ 0, ``"abs"``: = 0) are dropped. σ_r is
+    the least-squares slope of log|peak| against peak time with its standard error, σ_i =
+    2π (n - 1) / (m (t_last - t_first)) with m = 2 when successive peaks alternate in sign, else 1
+    (for maxima: 2π / mean peak spacing). In the linear phase Ω(t) = Re(A e^{σt}), so successive
+    maxima are 2π/σ_i apart with ratio e^{2πσ_r/σ_i} (Fig. 16b, Fig. 13 symbols). Fewer than
+    ``min_peaks`` peaks: NaN with a reason (``n_points`` = the peaks found).
+    """
+    t, x = as_series(t, x)
+    tb = t[-1] if t_stop is None else t_stop
+    sel = (t >= t_start) & (t <= tb)
+    pk = local_peaks(t[sel], x[sel], kind)
+    keep = {"max": pk.value > 0, "min": pk.value < 0, "abs": pk.value != 0}[kind]
+    pk = pk.select(keep)
+    if len(pk) < min_peaks:
+        return GrowthFit(n_points=len(pk), t_start=float(t_start), t_end=float(tb),
+                         reason=f"only {len(pk)} peaks in [{t_start:g}, {tb:g}] (need {min_peaks})")
+    la = np.log(np.abs(pk.value))
+    rate, stderr, icpt = _ols(pk.t, la)
+    lag = _lag(pk.value)
+    freq = float(2.0 * math.pi * (len(pk) - 1) / (lag * (pk.t[-1] - pk.t[0])))
+    return GrowthFit(rate, stderr, freq, float(pk.t[0]), float(pk.t[-1]), len(pk), "peaks", icpt,
+                     "growing" if rate > 0 else "decaying", "", pk.t, pk.value)
 
 
 # ---- periodic state -------------------------------------------------------------------------------

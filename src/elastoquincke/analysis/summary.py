@@ -5,7 +5,12 @@
 quantity cannot be defined — never a made-up number), ints and strings. :func:`summary_to_json`
 turns NaN into ``None`` for JSON.
 
-Keys (definitions in ``docs/analysis.md``):
+It is the one summary of a run, whoever asks (``Result.summary()``, the sweep, the CLI): it picks
+the summariser of the dataset's ``model`` attribute from :data:`SUMMARISERS` —
+``"full"`` (also when the attribute is missing) and ``"particle"``: :func:`summarize_planar`;
+``"minimal"``: :func:`summarize_minimal`; ``"prescribed"``: :func:`summarize_prescribed`.
+
+Keys of :func:`summarize_planar` (definitions in ``docs/analysis.md``):
 
 * ``regime``, ``reason`` — :func:`~.regimes.classify` on ``omega``;
 * ``omega_amplitude`` Ω^mag — oscillating: (max Ω - min Ω)/2 over the last whole periods;
@@ -14,7 +19,7 @@ Keys (definitions in ``docs/analysis.md``):
 * ``omega_mean`` — mean Ω over the same whole periods / last window (NaN when undecided);
 * ``period`` — period of the oscillating state (NaN otherwise);
 * ``growth_rate``, ``growth_rate_stderr``, ``frequency`` — σ_r, its standard error and σ_i of the
-  linear phase (:func:`~.signals.growth_rate`, κ from the attributes, ``growth_options`` override;
+  linear phase (:func:`~.signals.fit_growth_rate`, κ from the attributes, ``growth_options`` override;
   also for undecided runs, e.g. "still growing"; NaN for blown-up runs), with
   ``growth_fit_t_start``, ``growth_fit_t_end``, ``growth_fit_points``, ``growth_fit_method``;
 * ``swim_speed`` 𝒰 with ``swim_U_y``, ``swim_U_z`` (:func:`~.swimming.swim_speed`);
@@ -23,6 +28,12 @@ Keys (definitions in ``docs/analysis.md``):
   the whole run) when the torques exist, ``omega1_amplitude`` (minimal model, the Ω^mag definition
   applied to ``omega1`` over the same window);
 * ``status``, ``message``, ``model``, ``t_end`` (last time reached), ``t_end_requested``.
+
+:func:`summarize_minimal` adds ``omega_magnitude`` and ``omega1_magnitude``: max |Ω| and max |Ω₁|
+over the last 10 % of the run (the Ω^mag of Fig. 16a, which is |Ω| when spinning).
+:func:`summarize_prescribed` gives, besides ``status``, ``message``, ``model``, ``t_end`` and
+``max_inextensibility_error``, ``<name>_amplitude`` (half of max - min) and ``<name>_mean`` of each
+time series over the last whole period 2π/σ_i of the prescribed motion (NaN for a shorter run).
 """
 
 from __future__ import annotations
@@ -37,7 +48,7 @@ from .regimes import classify
 from .signals import (
     WINDOW_FRAC,
     _extremes_between,
-    growth_rate,
+    fit_growth_rate,
     last_window,
     local_peaks,
     mean_between,
@@ -46,7 +57,8 @@ from .signals import (
 from .swimming import swim_speed
 from .torques import torque_balance
 
-__all__ = ["summarize", "summary_to_json", "load_dataset", "quincke_rate_from_attrs"]
+__all__ = ["summarize", "summarize_planar", "summarize_minimal", "summarize_prescribed", "SUMMARISERS",
+           "summary_to_json", "load_dataset", "quincke_rate_from_attrs"]
 
 NAN = math.nan
 
@@ -134,11 +146,25 @@ def _amplitude_for(regime: str, t, x, ps, window_frac: float) -> tuple[float, fl
     return NAN, NAN
 
 
-def summarize(ds_or_path, *, window_frac: float = WINDOW_FRAC, growth_options: dict | None = None,
-              **classify_options: Any) -> dict:
-    """Summary dict of a run (keys in the module docstring).
+def summarize(ds_or_path, **options: Any) -> dict:
+    """The summary dict of a run, by its ``model`` attribute (:data:`SUMMARISERS`; module docstring).
 
-    ``growth_options`` go to :func:`~.signals.growth_rate` (e.g. ``t_skip`` for a fast lone-sphere
+    Keywords go to the model's summariser.
+    """
+    ds = load_dataset(ds_or_path)
+    model = _attr_str(ds.attrs, "model", "full") or "full"
+    try:
+        summariser = SUMMARISERS[model]
+    except KeyError:
+        raise ValueError(f"no summary for model {model!r}; known models: {', '.join(SUMMARISERS)}") from None
+    return summariser(ds, **options)
+
+
+def summarize_planar(ds_or_path, *, window_frac: float = WINDOW_FRAC, growth_options: dict | None = None,
+                     **classify_options: Any) -> dict:
+    """Summary dict of a run of the planar sphere(–filament) model (keys in the module docstring).
+
+    ``growth_options`` go to :func:`~.signals.fit_growth_rate` (e.g. ``t_skip`` for a fast lone-sphere
     growth that is over before the default 10/κ); extra keywords go to :func:`~.regimes.classify`.
     """
     ds = load_dataset(ds_or_path)
@@ -195,7 +221,8 @@ def summarize(ds_or_path, *, window_frac: float = WINDOW_FRAC, growth_options: d
 
     # ---- growth rate of the linear phase
     if status != "blown_up" and t.size >= 5:
-        gf = growth_rate(t, omega, **{"kappa": kappa, "window_frac": window_frac, **(growth_options or {})})
+        gopts = {"kappa": kappa, "window_frac": window_frac, **(growth_options or {})}
+        gf = fit_growth_rate(t, omega, **gopts)
         out.update(growth_rate=gf.rate, growth_rate_stderr=gf.stderr, frequency=gf.frequency,
                    growth_fit_t_start=gf.t_start, growth_fit_t_end=gf.t_end, growth_fit_points=gf.n_points,
                    growth_fit_method=gf.method)
@@ -229,6 +256,64 @@ def summarize(ds_or_path, *, window_frac: float = WINDOW_FRAC, growth_options: d
         else:
             out["omega1_amplitude"] = _amplitude_for(regime, t, om1, ps, window_frac)[0]
     return {k: _plain(v) for k, v in out.items()}
+
+
+def summarize_minimal(ds_or_path, **options: Any) -> dict:
+    """Summary dict of a run of the two-rod minimal model (§5): :func:`summarize_planar` (keywords
+    pass through) plus ``omega_magnitude`` and ``omega1_magnitude`` (module docstring)."""
+    ds = load_dataset(ds_or_path)
+    out = summarize_planar(ds, **options)
+    t = np.asarray(ds["t"].values, dtype=float).ravel() if "t" in ds.variables else np.empty(0)
+    win = last_window(t, 0.1, min_samples=1)
+    for name in ("omega", "omega1"):
+        x = _series(ds, name)
+        ok = x is not None and t.size > 0
+        out[f"{name}_magnitude"] = float(np.max(np.abs(x[win]))) if ok else NAN
+    return out
+
+
+def summarize_prescribed(ds_or_path, **_options: Any) -> dict:
+    """Summary dict of a prescribed-oscillation run (§4.2, Table 1; keys in the module docstring)."""
+    ds = load_dataset(ds_or_path)
+    attrs = dict(ds.attrs)
+    out: dict[str, Any] = {
+        "status": _attr_str(attrs, "status", "completed"),
+        "message": _attr_str(attrs, "message", ""),
+        "model": _attr_str(attrs, "model", ""),
+        "t_end": NAN,
+        "t_end_requested": _attr_float(attrs, "t_end") if _attr_float(attrs, "t_end") is not None else NAN,
+    }
+    t = np.asarray(ds["t"].values, dtype=float).ravel() if "t" in ds.variables else np.empty(0)
+    if t.size:
+        out["t_end"] = float(t[-1])
+    sigma_i = _attr_float(attrs, "sigma_i")
+    period = 2.0 * math.pi / sigma_i if sigma_i else NAN
+    whole = t.size >= 2 and math.isfinite(period) and t[-1] - period >= t[0]
+    ta, tb = (float(t[-1] - period), float(t[-1])) if whole else (NAN, NAN)
+    for name, var in ds.data_vars.items():
+        if var.dims != ("t",):
+            continue
+        x = np.asarray(var.values, dtype=float)
+        if name == "inextensibility_error":
+            fin = x[np.isfinite(x)]
+            out["max_inextensibility_error"] = float(fin.max()) if fin.size else NAN
+            continue
+        if not whole:
+            out[f"{name}_amplitude"], out[f"{name}_mean"] = NAN, NAN
+            continue
+        inner = (t >= ta) & (t <= tb)
+        out[f"{name}_amplitude"] = 0.5 * float(np.max(x[inner]) - np.min(x[inner]))
+        out[f"{name}_mean"] = mean_between(t, x, ta, tb)
+    return {k: _plain(v) for k, v in out.items()}
+
+
+#: model attribute → summariser (:func:`summarize` dispatches on it). A new model registers here.
+SUMMARISERS = {
+    "full": summarize_planar,
+    "particle": summarize_planar,
+    "minimal": summarize_minimal,
+    "prescribed": summarize_prescribed,
+}
 
 
 def _plain(v):

@@ -9,7 +9,8 @@ from __future__ import annotations
 import click
 
 from ..params import ParameterError
-from ._app import echo_json, echo_table, main
+from ._app import echo_json, echo_table, main, use_file_backend
+from ._options import GRID_POINTS, POSITIVE, POSITIVE_INT, OutDir
 
 
 def _cases(spec: str) -> list[int]:
@@ -28,12 +29,12 @@ def _cases(spec: str) -> list[int]:
 @main.command("ehd-validate")
 @click.option("--case", "case_spec", default="all", show_default=True,
               help="Table 1 case 1..6, a list like 1,5, or all")
-@click.option("--n", default=201, show_default=True, type=int, help="grid points on the filament")
-@click.option("--dt", default=5e-3, show_default=True, type=float,
+@click.option("--n", default=201, show_default=True, type=GRID_POINTS, help="grid points on the filament")
+@click.option("--dt", default=5e-3, show_default=True, type=POSITIVE,
               help="time step (the lagged-tension scheme needs beta_p*dt <~ 0.5-1)")
-@click.option("--fit-periods", default=2, show_default=True, type=int,
+@click.option("--fit-periods", default=2, show_default=True, type=POSITIVE_INT,
               help="whole forcing periods of the least-squares fit (after the settling time)")
-@click.option("--plot", "plot_dir", default=None, type=click.Path(file_okay=False),
+@click.option("--plot", "plot_dir", default=None, type=OutDir(),
               help="write fig11_force.png and fig12_torque.png (like Figs. 11-12) to this folder")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def ehd_validate_command(case_spec, n, dt, fit_periods, plot_dir, as_json):
@@ -48,13 +49,14 @@ def ehd_validate_command(case_spec, n, dt, fit_periods, plot_dir, as_json):
     from ..theory.validation import plot_validation, validate_case
 
     cases = _cases(case_spec)
-    if fit_periods < 1:
-        raise ParameterError(f"--fit-periods must be >= 1, got {fit_periods}")
+    if plot_dir:
+        use_file_backend()
     results = []
-    for k in cases:
+    for i, k in enumerate(cases, 1):
+        # progress on stderr also with --json: stdout then holds only the JSON object
+        click.echo(f"case {k} ({i}/{len(cases)}): simulating at n={n}, dt={dt:g} ...", err=True)
         res = validate_case(k, n=n, dt=dt, fit_periods=fit_periods, keep_dataset=plot_dir is not None)
-        if not as_json:
-            click.echo(f"case {k}: done in {res.wall_time_s:.1f} s", err=True)
+        click.echo(f"case {k}: done in {res.wall_time_s:.1f} s", err=True)
         results.append(res)
     plots = [str(p) for p in plot_validation(results, plot_dir)] if plot_dir else []
     if as_json:

@@ -8,48 +8,22 @@ from pathlib import Path
 
 import click
 
+from .._signals import sigterm_as_interrupt
 from ..params import ParameterError
-from ._app import echo_json, main
+from ._app import echo_json, main, use_file_backend
+from ._options import OutDir, apply, runner_options
 
 _FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16")
 
+_FIGURE_OPTIONS = [
+    click.option("--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"),
+    click.option("--cache", "cache", type=OutDir(), envvar="ELASTOQUINCKE_CACHE", default=None,
+                 help="cache of runs (default $ELASTOQUINCKE_CACHE or ~/.cache/elastoquincke)"),
+]
+
 
 def _common(f):
-    opts = [
-        click.option(
-            "--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"
-        ),
-        click.option(
-            "--cache",
-            "cache",
-            type=click.Path(file_okay=False),
-            envvar="ELASTOQUINCKE_CACHE",
-            default=None,
-            help="cache of runs (default $ELASTOQUINCKE_CACHE or ~/.cache/elastoquincke)",
-        ),
-        click.option(
-            "--workers",
-            type=int,
-            default=None,
-            help="local worker processes (default: 1 with --fast, else all cores)",
-        ),
-        click.option(
-            "--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://HOST:8786"
-        ),
-        click.option(
-            "--scheduler-file",
-            "scheduler_file",
-            type=click.Path(dir_okay=False),
-            default=None,
-            help="Dask scheduler file",
-        ),
-        click.option(
-            "--progress/--no-progress", default=True, show_default=True, help="progress bars (stderr)"
-        ),
-    ]
-    for o in reversed(opts):
-        f = o(f)
-    return f
+    return apply(_FIGURE_OPTIONS)(runner_options(f))
 
 
 def _runner(fast, workers, scheduler, scheduler_file):
@@ -60,21 +34,15 @@ def _runner(fast, workers, scheduler, scheduler_file):
     return SweepRunner(workers, scheduler=scheduler, scheduler_file=scheduler_file)
 
 
-def _sigterm():
-    from .sweep import _sigterm_as_interrupt
-
-    _sigterm_as_interrupt()
-
-
 @main.command("figure")
-@click.argument("number", type=click.Choice(_FIGURES))
+@click.argument("number", type=click.Choice(_FIGURES), metavar="NUMBER")
 @click.option(
     "--out",
     "out",
-    type=click.Path(file_okay=False),
+    type=OutDir(),
     default=".",
     show_default=True,
-    help="directory for figN.png and figN.json",
+    help="directory for figN.png and figN.json (created if missing)",
 )
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
@@ -83,12 +51,12 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
 
     Example: elastoquincke figure 6 --out figures/   (add --fast for a coarse version in seconds)
     """
+    use_file_backend()
     from ..figures.reproduce import figure_module
 
-    _sigterm()
     runner = _runner(fast, workers, scheduler, scheduler_file)
     try:
-        with runner:
+        with sigterm_as_interrupt(), runner:
             res = figure_module(int(number)).make(
                 Path(out), fast=fast, cache_dir=cache, runner=runner, progress=progress
             )
@@ -109,9 +77,9 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
 @click.option(
     "--out",
     "out",
-    type=click.Path(file_okay=False),
+    type=OutDir(),
     required=True,
-    help="directory for the figures and index.html",
+    help="directory for the figures and index.html (created if missing)",
 )
 @click.option("--only", default=None, metavar="3,6,…", help="only these figures")
 @_common
@@ -122,9 +90,9 @@ def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progre
 
     Example: elastoquincke reproduce --out site/ --fast
     """
+    use_file_backend()
     from ..figures.reproduce import reproduce as run_reproduce
 
-    _sigterm()
     figures = None
     if only:
         try:
@@ -135,17 +103,18 @@ def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progre
         if bad:
             raise ParameterError(f"--only: no figure {bad[0]}; choose from {', '.join(_FIGURES)}")
     try:
-        res = run_reproduce(
-            out,
-            fast=fast,
-            cache_dir=cache,
-            figures=figures,
-            workers=workers,
-            scheduler=scheduler,
-            scheduler_file=scheduler_file,
-            progress=progress,
-            echo=lambda s: click.echo(s, err=True),
-        )
+        with sigterm_as_interrupt():
+            res = run_reproduce(
+                out,
+                fast=fast,
+                cache_dir=cache,
+                figures=figures,
+                workers=workers,
+                scheduler=scheduler,
+                scheduler_file=scheduler_file,
+                progress=progress,
+                echo=lambda s: click.echo(s, err=True),
+            )
     except KeyboardInterrupt:
         click.echo(
             "interrupted: finished runs are kept in the cache; run the same command again to continue",

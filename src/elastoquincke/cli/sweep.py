@@ -3,14 +3,15 @@
 
 from __future__ import annotations
 
-import signal
 import sys
 from pathlib import Path
 
 import click
 
+from .._signals import sigterm_as_interrupt
 from ..params import ParameterError, read_toml_sections
 from ._app import echo_json, echo_table, main, parse_values
+from ._options import NONNEGATIVE_INT, POSITIVE, POSITIVE_INT, OutDir
 
 #: (flag, name, help) of every parameter; each takes a value, a list a,b,c or a range start:stop:step.
 _AXES = [
@@ -30,7 +31,13 @@ _AXES = [
     ("--theta0", "theta0", "initial orientation angle θ₀ (default 0)"),
     ("--scheme", "scheme", "time scheme: bdf2 (default) or paper"),
     ("--max-inextensibility-error", "max_inextensibility_error", "blow-up threshold (default 0.05)"),
+    ("--stop", "stop", "t_end (default) or decided: end each run once its regime is decided"),
+    ("--method", "method", "minimal model: solve_ivp method (default DOP853)"),
+    ("--rtol", "rtol", "minimal model: relative tolerance (default 1e-10)"),
+    ("--atol", "atol", "minimal model: absolute tolerance (default 1e-10)"),
 ]
+#: Flags that only the minimal model reads (its integrator, part of its points' keys).
+_MINIMAL_ONLY = ("method", "rtol", "atol")
 AXIS_FLAG = {name: flag for flag, name, _ in _AXES}
 
 
@@ -44,7 +51,7 @@ def _runner_options(f):
     opts = [
         click.option(
             "--workers",
-            type=int,
+            type=POSITIVE_INT,
             default=None,
             help="local worker processes (default: all cores; 1 = in this process)",
         ),
@@ -57,7 +64,7 @@ def _runner_options(f):
         click.option(
             "--scheduler-file",
             "scheduler_file",
-            type=click.Path(dir_okay=False),
+            type=click.Path(exists=True, dir_okay=False),
             default=None,
             help="Dask scheduler file (dask scheduler --scheduler-file, dask-mpi)",
         ),
@@ -80,7 +87,7 @@ def axes_from_flags(flags: dict, *, single: tuple[str, ...] = ()) -> dict:
         spec = flags.get(name)
         if spec is None:
             continue
-        if name == "scheme":
+        if name in ("scheme", "method", "stop"):
             values = [s.strip() for s in str(spec).split(",") if s.strip()]
         else:
             values = parse_values(spec, AXIS_FLAG[name].lstrip("-"))
@@ -103,6 +110,10 @@ def _config_base(config: str | None) -> dict:
 
 
 def _sigterm_as_interrupt() -> None:
+    """SIGTERM raises ``KeyboardInterrupt`` from now on (kept for ``cli/figures.py``; the sweep
+    commands use :func:`elastoquincke._signals.sigterm_as_interrupt` around their work)."""
+    import signal
+
     def handler(signum, frame):
         raise KeyboardInterrupt("terminated by signal")
 
@@ -110,6 +121,17 @@ def _sigterm_as_interrupt() -> None:
         signal.signal(signal.SIGTERM, handler)
     except ValueError:  # not in the main thread
         pass
+
+
+def _interrupted_message(exc: BaseException, out, what: str, command: str) -> str:
+    """What a stopped sweep says: what is kept and how to continue it (never ``--resume``, which
+    continues a single run)."""
+    why = "terminated by signal" if "signal" in str(exc) else "Ctrl-C"
+    where = f" in {out}" if out else ""
+    return (
+        f"interrupted ({why}): the finished {what} are kept{where} and a point in progress continues from "
+        f"its last checkpoint; to continue, run the same `elastoquincke {command}` command again"
+    )
 
 
 def _runner(workers, scheduler, scheduler_file):
@@ -128,11 +150,13 @@ def _runner(workers, scheduler, scheduler_file):
     show_default=True,
     help="sphere + filament (full) or the two-rod minimal model of §5",
 )
-@click.option("--config", type=click.Path(dir_okay=False), help="TOML with [params]/[numerics] base values")
+@click.option(
+    "--config", type=click.Path(exists=True, dir_okay=False), help="TOML with [params]/[numerics] base values"
+)
 @click.option(
     "--out",
     "out",
-    type=click.Path(file_okay=False),
+    type=OutDir(),
     required=True,
     help="sweep directory (manifest, point files, summary.csv/.nc)",
 )
@@ -145,7 +169,7 @@ def _runner(workers, scheduler, scheduler_file):
 )
 @click.option(
     "--series-samples",
-    type=int,
+    type=POSITIVE_INT,
     default=None,
     help="samples of the decimated Ω(t) kept per point (default 4000)",
 )
@@ -153,7 +177,7 @@ def _runner(workers, scheduler, scheduler_file):
 @click.option(
     "--stream-min-steps",
     "stream_min_steps",
-    type=int,
+    type=NONNEGATIVE_INT,
     default=None,
     hidden=True,
     help="runs of at least this many steps are checkpointed to DIR/partial (default 20000)",
@@ -184,8 +208,13 @@ def sweep(
     """
     from ..sweep import DEFAULT_SERIES_SAMPLES, resume_sweep, run_sweep
 
-    _sigterm_as_interrupt()
     axes = axes_from_flags(flags)
+    if model != "minimal":
+        given = [AXIS_FLAG[k] for k in _MINIMAL_ONLY if k in axes]
+        if given:
+            raise ParameterError(
+                f"{', '.join(given)} set the minimal model's integrator: use them with --model minimal"
+            )
     base = _config_base(config)
     if no_filament:
         base["filament"] = False
@@ -198,7 +227,7 @@ def sweep(
         kw["series_samples"] = series_samples
     runner = _runner(workers, scheduler, scheduler_file)
     try:
-        with runner:
+        with sigterm_as_interrupt(), runner:
             if not axes and not base and (Path(out) / "manifest.json").exists():
                 click.echo(f"continuing the sweep of {out}/manifest.json", err=True)
                 res = resume_sweep(out, runner=runner, **kw)
@@ -207,11 +236,7 @@ def sweep(
                 kw.setdefault("series_samples", DEFAULT_SERIES_SAMPLES)
                 res = run_sweep(axes, out, base=base, model=model, runner=runner, **kw)
     except KeyboardInterrupt as exc:
-        click.echo(
-            f"interrupted ({exc or 'Ctrl-C'}): finished points are kept in {out}; run the same "
-            "command again to continue",
-            err=True,
-        )
+        click.echo(_interrupted_message(exc, out, "points", "sweep"), err=True)
         sys.exit(130)
     click.echo(res.summary_line(), err=True)
     click.echo(f"wrote {res.out_dir / 'summary.csv'} and summary.nc", err=True)
@@ -233,13 +258,13 @@ def sweep(
 @click.option(
     "--out",
     "out",
-    type=click.Path(file_okay=False),
+    type=OutDir(),
     default=None,
     help="directory of the runs (default: under the cache, $ELASTOQUINCKE_CACHE)",
 )
 @click.option(
     "--rounds",
-    type=int,
+    type=NONNEGATIVE_INT,
     default=4,
     show_default=True,
     help="refinement rounds of each bracket (0: the grid only)",
@@ -247,14 +272,14 @@ def sweep(
 @click.option(
     "--per-round",
     "per_round",
-    type=int,
+    type=POSITIVE_INT,
     default=None,
     help="runs per bracket and round (default: the number of workers, at least 1)",
 )
 @click.option(
     "--mu-tol",
     "mu_tol",
-    type=float,
+    type=POSITIVE,
     default=1.0,
     show_default=True,
     help="stop refining a bracket narrower than this",
@@ -262,7 +287,7 @@ def sweep(
 @click.option(
     "--fit-points",
     "fit_points",
-    type=int,
+    type=NONNEGATIVE_INT,
     default=4,
     show_default=True,
     help="extra runs just above mu_cri1 for the (Ω^mag)² fit (0: use what exists)",
@@ -293,7 +318,6 @@ def thresholds(
     """
     from ..thresholds import locate_thresholds
 
-    _sigterm_as_interrupt()
     axes = axes_from_flags(flags, single=tuple(n for _f, n, _h in _AXES if n != "mu"))
     missing = [AXIS_FLAG[k] for k in ("E", "mu", "alpha") if k not in axes]
     if missing:
@@ -303,7 +327,7 @@ def thresholds(
         base["filament"] = False
     runner = _runner(workers, scheduler, scheduler_file)
     try:
-        with runner:
+        with sigterm_as_interrupt(), runner:
             res = locate_thresholds(
                 axes["mu"],
                 base=base,
@@ -316,11 +340,7 @@ def thresholds(
                 progress=progress,
             )
     except KeyboardInterrupt as exc:
-        click.echo(
-            f"interrupted ({exc or 'Ctrl-C'}): finished runs are kept; run the same command again "
-            "to continue",
-            err=True,
-        )
+        click.echo(_interrupted_message(exc, out, "runs", "thresholds"), err=True)
         sys.exit(130)
     d = res.to_dict()
     if as_json:

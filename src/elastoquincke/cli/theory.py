@@ -11,16 +11,19 @@ import math
 import click
 
 from ..params import ParameterError, Params
-from ._app import echo_json, echo_table, main, parse_values, single_value
+from ._app import echo_json, echo_table, main, use_file_backend
+from ._options import (
+    IMAGE,
+    NONNEGATIVE,
+    NONNEGATIVE_VALUES,
+    POSITIVE,
+    POSITIVE_VALUES,
+    OutFile,
+    physics_options,
+)
 
 _MODEL_HELP = "torque model of the LSA: leading-order (the paper's eq. hsig) or full (eq. force-torque-full)"
 _LSA_MODELS = ("leading-order", "full")
-
-
-def _lsa_model(model: str) -> str:
-    if model not in _LSA_MODELS:
-        raise ParameterError(f"--model must be one of {', '.join(_LSA_MODELS)}, got {model!r}")
-    return model
 
 
 def _params(E, mu, alpha, eps, R, S) -> Params:
@@ -32,38 +35,48 @@ def _params(E, mu, alpha, eps, R, S) -> Params:
     return Params(**kwargs)
 
 
-def _required(value, name: str) -> float:
-    v = single_value(value, name)
-    if v is None:
-        raise ParameterError(f"--{name} is required")
-    return v
+def _lsa_critical(model: str):
+    def fn(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None, S: float | None = None):
+        from ..theory.dispersion import critical_mu
+
+        return critical_mu(E, alpha, model, eps=eps, R=R, S=S)
+
+    return fn
+
+
+def _exact_critical(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
+                    S: float | None = None) -> float:
+    from ..stability.linear import critical_mu_exact
+
+    return critical_mu_exact(E, alpha, eps=eps, R=R, S=S)
+
+
+#: The models of ``critical --model``, in one place: name → fn(E, alpha, *, eps, R, S) -> μ̄_cri1.
+#: "leading-order" and "full": the LSA (:func:`elastoquincke.theory.dispersion.critical_mu`, eq. hsig);
+#: "exact": the exact stability of the discretised model
+#: (:func:`elastoquincke.stability.linear.critical_mu_exact`). Imported only when used.
+CRITICAL_MODELS = {
+    "leading-order": _lsa_critical("leading-order"),
+    "full": _lsa_critical("full"),
+    "exact": _exact_critical,
+}
 
 
 def _nan_to_none(x: float):
     return None if x is None or (isinstance(x, float) and not math.isfinite(x)) else x
 
 
-def _common(f):
-    f = click.option("--eps", default="0.01", show_default=True, help="filament slenderness a/L")(f)
-    f = click.option("--R", "R", default=None, help="conductivity ratio sigma_p/sigma_s (default 2.3e-7)")(f)
-    f = click.option("--S", "S", default=None, help="permittivity ratio eps_p/eps_s (default 0.84)")(f)
-    f = click.option("--json", "as_json", is_flag=True, help="print one JSON object")(f)
-    return f
-
-
-def _ratio(value, name):
-    return single_value(value, name)
-
-
 # ---- lsa ------------------------------------------------------------------------------------------------
 @main.command("lsa")
-@click.option("--E", "E", required=True, help="field strength E/E_cri")
-@click.option("--alpha", required=True, help="size ratio A/L")
-@click.option("--mu", required=True, help="EEV number: a value, a list 600,635 or a range start:stop:step")
-@click.option("--model", default="leading-order", show_default=True, help=_MODEL_HELP)
-@click.option("--plot", "plot_file", default=None, type=click.Path(dir_okay=False),
-              help="save sigma_r, sigma_i versus mu (like Fig. 13) to this PNG")
-@_common
+@click.option("--E", "E", required=True, type=NONNEGATIVE, help="field strength E/E_cri")
+@click.option("--alpha", required=True, type=POSITIVE, help="size ratio A/L")
+@click.option("--mu", required=True, type=POSITIVE_VALUES,
+              help="EEV number: a value, a list 600,635 or a range start:stop:step")
+@click.option("--model", default="leading-order", show_default=True, type=click.Choice(_LSA_MODELS),
+              help=_MODEL_HELP)
+@click.option("--plot", "plot_file", default=None, type=OutFile(IMAGE),
+              help="save sigma_r, sigma_i versus mu (like Fig. 13) to this image (png, pdf, svg, ...)")
+@physics_options
 def lsa_command(E, alpha, mu, model, plot_file, eps, R, S, as_json):
     """Complex growth rate sigma = sigma_r + i sigma_i of the oscillatory mode (eq. hsig).
 
@@ -72,12 +85,9 @@ def lsa_command(E, alpha, mu, model, plot_file, eps, R, S, as_json):
     """
     from ..theory import dispersion
 
-    model = _lsa_model(model)
-    E_v, a_v, eps_v = _required(E, "E"), _required(alpha, "alpha"), _required(eps, "eps")
-    R_v, S_v = _ratio(R, "R"), _ratio(S, "S")
-    mus = parse_values(mu, "mu")
-    if not mus:
-        raise ParameterError("--mu needs at least one value")
+    E_v, a_v, eps_v, R_v, S_v, mus = E, alpha, eps, R, S, mu
+    if plot_file and len(mus) < 2:
+        raise ParameterError("--plot needs several --mu values (a list or a range)")
     rows = []
     for m in mus:
         p = _params(E_v, m, a_v, eps_v, R_v, S_v)
@@ -88,8 +98,6 @@ def lsa_command(E, alpha, mu, model, plot_file, eps, R, S, as_json):
             "W": r.W if r else math.nan,
         })
     if plot_file:
-        if len(rows) < 2:
-            raise ParameterError("--plot needs several --mu values (a list or a range)")
         mu_c = dispersion.critical_mu(E_v, a_v, model, eps=eps_v, R=R_v, S=S_v,
                                       mu_range=(min(mus), max(mus)))
         _plot_sigma(plot_file, rows, mu_c, E_v, a_v, model)
@@ -100,9 +108,7 @@ def lsa_command(E, alpha, mu, model, plot_file, eps, R, S, as_json):
 
 
 def _plot_sigma(path, rows, mu_c, E, alpha, model):
-    import matplotlib
-
-    matplotlib.use("Agg")
+    use_file_backend()
     import matplotlib.pyplot as plt
 
     mus = [r["mu"] for r in rows]
@@ -123,29 +129,28 @@ def _plot_sigma(path, rows, mu_c, E, alpha, model):
 
 # ---- critical ---------------------------------------------------------------------------------------------
 @main.command("critical")
-@click.option("--E", "E", default=None,
+@click.option("--E", "E", default=None, type=NONNEGATIVE_VALUES,
               help="field strength(s) E/E_cri: value, list or range (with --plot default 1.1:1.7:0.05)")
-@click.option("--alpha", default=None, help="size ratio(s) A/L (with --plot default 0.2,0.3,0.4,0.5)")
-@click.option("--model", default="leading-order", show_default=True,
-              help="model for mu_cri1: any registered in theory.dispersion.CRITICAL_MODELS "
-                   "(leading-order, full, ...)")
-@click.option("--plot", "plot_file", default=None, type=click.Path(dir_okay=False),
-              help="save mu_cri1 versus E for each alpha (like Fig. 14) to this PNG")
-@_common
+@click.option("--alpha", default=None, type=POSITIVE_VALUES,
+              help="size ratio(s) A/L (with --plot default 0.2,0.3,0.4,0.5)")
+@click.option("--model", default="leading-order", show_default=True, type=click.Choice(list(CRITICAL_MODELS)),
+              help="model for mu_cri1: the LSA (leading-order: eq. hsig; full) or the exact discretised "
+                   "stability (exact)")
+@click.option("--plot", "plot_file", default=None, type=OutFile(IMAGE),
+              help="save mu_cri1 versus E for each alpha (like Fig. 14) to this image (png, pdf, svg, ...)")
+@physics_options
 def critical_command(E, alpha, model, plot_file, eps, R, S, as_json):
     """Critical EEV number mu_cri1(E, alpha) where sigma_r = 0 (onset of self-oscillation)."""
-    from ..theory import dispersion
-
-    fn = dispersion.critical_model(model)  # ParameterError listing the registered names
+    fn = CRITICAL_MODELS[model]
     if plot_file:
-        E = "1.1:1.7:0.05" if E is None else E
-        alpha = "0.2,0.3,0.4,0.5" if alpha is None else alpha
-    Es, alphas = parse_values(E, "E"), parse_values(alpha, "alpha")
+        E = [1.1 + 0.05 * k for k in range(13)] if E is None else E  # 1.1:1.7:0.05
+        alpha = [0.2, 0.3, 0.4, 0.5] if alpha is None else alpha
+    Es, alphas = E, alpha
     if not Es:
-        raise ParameterError("--E is required")
+        raise ParameterError("--E is required (a value, a list or a range)")
     if not alphas:
-        raise ParameterError("--alpha is required")
-    eps_v, R_v, S_v = _required(eps, "eps"), _ratio(R, "R"), _ratio(S, "S")
+        raise ParameterError("--alpha is required (a value, a list or a range)")
+    eps_v, R_v, S_v = eps, R, S
     rows = []
     for a in alphas:
         for e in Es:
@@ -163,9 +168,7 @@ def critical_command(E, alpha, model, plot_file, eps, R, S, as_json):
 
 
 def _plot_critical(path, rows, model):
-    import matplotlib
-
-    matplotlib.use("Agg")
+    use_file_backend()
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(5.5, 4))
@@ -186,16 +189,16 @@ def _plot_critical(path, rows, model):
 
 # ---- rigid-rod ------------------------------------------------------------------------------------------
 @main.command("rigid-rod")
-@click.option("--alpha", required=True, help="size ratio A/L")
-@click.option("--E", "E", default=None, help="field strength E/E_cri: also report the steady spin rate")
-@_common
+@click.option("--alpha", required=True, type=POSITIVE, help="size ratio A/L")
+@click.option("--E", "E", default=None, type=NONNEGATIVE,
+              help="field strength E/E_cri: also report the steady spin rate")
+@physics_options
 def rigid_rod_command(alpha, E, eps, R, S, as_json):
     """Critical field of a sphere with a rigid rod, E_cri = sqrt(1+F) (Appendix C), and its spin rate."""
     from ..theory import rigid_rod
 
-    a_v, eps_v = _required(alpha, "alpha"), _required(eps, "eps")
-    E_v = single_value(E, "E")
-    p = _params(0.0 if E_v is None else E_v, 1.0, a_v, eps_v, _ratio(R, "R"), _ratio(S, "S"))
+    a_v, eps_v, E_v = alpha, eps, E
+    p = _params(0.0 if E_v is None else E_v, 1.0, a_v, eps_v, R, S)
     out = {
         "alpha": p.alpha, "eps": p.eps,
         "E_cri": rigid_rod.critical_field(p.alpha, p.eps),
@@ -215,6 +218,18 @@ def rigid_rod_command(alpha, E, eps, R, S, as_json):
 
 
 # ---- design ---------------------------------------------------------------------------------------------
+def _check_design_input(ctx, param, value):
+    """Read a design input with its units now (before anything is computed); a bad one is a usage
+    error naming the option."""
+    from ..theory.design import input_to_si
+
+    try:
+        input_to_si(param.name, value)
+    except ParameterError as exc:
+        raise click.BadParameter(str(exc), ctx, param) from None
+    return value
+
+
 def _design_options(f):
     from ..theory.design import INPUTS, example_inputs
 
@@ -223,13 +238,13 @@ def _design_options(f):
         meaning, unit, _ = INPUTS[name]
         extra = " (relative, dimensionless, or absolute in F/m)" if "permittivity" in name else f" [{unit}]"
         f = click.option(f"--{name.replace('_', '-')}", name, default=ex[name], show_default=True,
-                         help=f"{meaning}{extra}; example default")(f)
+                         callback=_check_design_input, help=f"{meaning}{extra}; example default")(f)
     return f
 
 
 @main.command("design")
 @_design_options
-@click.option("--model", default="full", show_default=True, help=_MODEL_HELP)
+@click.option("--model", default="full", show_default=True, type=click.Choice(_LSA_MODELS), help=_MODEL_HELP)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def design_command(as_json, model, **inputs):
     """From lab quantities with units to R, S, kappa, tau_s, E_cri, E, mu, alpha, eps and the predicted
@@ -240,7 +255,7 @@ def design_command(as_json, model, **inputs):
     """
     from ..theory.design import design
 
-    res = design(**inputs, model=_lsa_model(model))
+    res = design(**inputs, model=model)
     d = res.to_dict()
     if as_json:
         echo_json(d)

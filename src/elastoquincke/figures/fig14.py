@@ -10,10 +10,12 @@ import math
 import numpy as np
 
 from ..thresholds import critical_mu_growth
-from ._common import FigureOutput, Number, finish, fmt, lsa_critical_mu, mu_grid_around, new_figure
-from ._common import timed as _timed
+from .cache import FigureOutput, lsa_critical_mu, mu_grid_around
+from .cache import timed as _timed
+from .captions import Number
+from .style import finish, fmt, new_figure
 
-__all__ = ["make", "ALPHAS", "fields_for"]
+__all__ = ["make", "ALPHAS", "fields_for", "stability_figure"]
 
 ALPHAS = (0.2, 0.3, 0.4, 0.5)
 MARKERS = {0.2: "o", 0.3: "s", 0.4: "D", 0.5: "^"}
@@ -22,12 +24,9 @@ SIM_FACTORS = (0.7, 0.85, 1.0, 1.2, 1.45)
 
 
 def _rod_threshold(alpha: float) -> float:
-    try:
-        from ..theory.rigid_rod import critical_field
+    from ..theory.rigid_rod import critical_field
 
-        return float(critical_field(alpha))
-    except Exception:
-        return 1.8
+    return float(critical_field(alpha))
 
 
 def fields_for(alpha: float, n: int = 5) -> list[float]:
@@ -43,12 +42,9 @@ def make(out_dir, ctx) -> FigureOutput:
     ax = axes[0, 0]
     numbers, notes = [], []
     sim_alphas = (0.3, 0.5) if ctx.fast else ALPHAS
-    try:
-        from ..stability import linear as exact
-    except ImportError:
-        exact = None
-        notes.append("exact stability (elastoquincke.stability) not installed: no crosses")
-    if ctx.fast and exact is not None:
+    from ..stability import linear as exact
+
+    if ctx.fast:
         notes.append("fast version: exact stability not drawn")
     unresolved: list[str] = []
     for alpha in ALPHAS:
@@ -69,13 +65,14 @@ def make(out_dir, ctx) -> FigureOutput:
                 label=rf"LSA, $\alpha$={alpha:g}",
             )
         else:
-            notes.append(f"alpha={alpha:g}: no LSA (elastoquincke.theory.dispersion missing or no root)")
-        if exact is not None and not ctx.fast:
+            notes.append(f"alpha={alpha:g}: the LSA has no root at these fields")
+        if not ctx.fast:
             ex = []
             for E in Es:
                 try:
                     ex.append(float(exact.critical_mu(E, alpha, n=101)))
-                except Exception:
+                except (RuntimeError, np.linalg.LinAlgError) as exc:  # no bracket / failed eigen-solve
+                    notes.append(f"exact mu_cri1 at (alpha={alpha:g}, E={E:g}): {exc}")
                     ex.append(math.nan)
             ax.plot(Es, ex, "+", color=COLORS[alpha], ms=9, label=rf"exact (N=101), $\alpha$={alpha:g}")
         if alpha not in sim_alphas:
@@ -135,3 +132,31 @@ def make(out_dir, ctx) -> FigureOutput:
     ax.set_title("hollow: LSA; filled: simulations", fontsize=9)
     path = finish(fig, out_dir, 14, fast=ctx.fast, notes=notes)
     return FigureOutput(14, path, numbers, notes)
+
+
+def stability_figure(path, alphas=ALPHAS, Es=None, n: int = 201) -> None:  # noqa: N803
+    """μ̄_cri1 versus Ē for each α (the Fig. 14 analogue of docs/stability.md): exact discretised model
+    (filled, :func:`elastoquincke.stability.linear.critical_mu`) and leading-order LSA (hollow,
+    eq. hsig)."""
+    import matplotlib.pyplot as plt
+
+    from ..stability import linear
+    from ..theory import dispersion
+
+    Es = np.arange(1.1, 1.7001, 0.05) if Es is None else np.asarray(Es)  # noqa: N806
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    marks = dict(zip(alphas, "osD^v<>"))
+    for a in alphas:
+        ex = [linear.critical_mu(float(E), a, n) for E in Es]
+        line, = ax.plot(Es, ex, "-" + marks[a], label=rf"exact, $\alpha$={a}")
+        ls = [dispersion.critical_mu(float(E), a, "leading-order") for E in Es]
+        ax.plot(Es, ls, ":" + marks[a], mfc="none", color=line.get_color(),
+                label=rf"LSA eq. hsig, $\alpha$={a}")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\bar E$")
+    ax.set_ylabel(r"$\bar\mu_{cri1}$")
+    ax.set_title(f"onset of self-oscillation (exact: N = {n})")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

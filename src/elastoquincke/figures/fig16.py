@@ -1,22 +1,30 @@
 """Fig. 16: the two-rod minimal model at (Ē, α) = (1.5, 0.3). (a) Ω̄^mag of the particle (diamonds) and
 of rod #2 (circles) against μ̆ with the regimes (stationary, wiggling, spinning) and μ̆_cri1, μ̆_cri2;
 (b) σ_r and σ_i against μ̆: LSA (red, :mod:`elastoquincke.theory.minimal_lsa`) and growth rates fitted to
-simulations (blue), with μ̆_cri0. Drawing uses :mod:`elastoquincke.minimal` (``plot_diagram``,
-``plot_dispersion``) when it is installed; the runs are sweep points (model ``minimal``), cached."""
+simulations (blue), with μ̆_cri0. The runs are sweep points (model ``minimal``), cached.
+
+The drawing of each panel is a function of its own, also used by ``elastoquincke minimal lsa --plot``
+and ``minimal diagram``: :func:`plot_diagram` (a), :func:`plot_dispersion` (b), :func:`plot_figure16`
+(both). They draw into a given ``ax`` or save a PNG; the caller chooses matplotlib's backend."""
 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
+from ..minimal import recommended_t_end, simulated_growth_rate
 from ..params import Params
 from ..sweep import Point
+from ..theory import minimal_lsa
 from ..thresholds import find_bracket, side_cri1, side_cri2
-from ._common import FigureOutput, Number, finish, fmt, fmt_bracket, log_x, new_figure, note_on, panel_label
-from ._common import timed as _timed
+from .cache import FigureOutput
+from .cache import timed as _timed
+from .captions import Number
+from .style import finish, fmt, fmt_bracket, log_x, new_figure, panel_label
 
-__all__ = ["make", "MUS"]
+__all__ = ["make", "MUS", "plot_diagram", "plot_dispersion", "plot_figure16"]
 
 E = 1.5
 ALPHA = 0.3
@@ -48,26 +56,13 @@ GROWTH_FACTORS = (0.8, 0.9, 0.95, 1.05, 1.1, 1.2)
 
 
 def _t_end(mu: float, ctx) -> float:
-    """Run length of a diagram point: ``minimal.recommended_t_end`` (full version), rounded up to a
-    whole number so that the output grid (a binary-exact ``save_every``) ends exactly at t_end."""
-    nm = ctx.numerics("minimal")
-    if ctx.fast:
-        return nm["t_end"]
-    try:
-        from ..minimal import recommended_t_end
-
-        return float(math.ceil(recommended_t_end(Params(E=E, mu=mu, alpha=ALPHA))))
-    except Exception:
-        return nm["t_end"]
-
-
-def _lsa(notes):
-    try:
-        from ..theory import minimal_lsa
-    except ImportError:
-        notes.append("minimal-model LSA (elastoquincke.theory.minimal_lsa) not installed")
-        return None
-    return minimal_lsa
+    """Run length of a diagram point: ``minimal.recommended_t_end`` (fast version: at least 1500, at
+    most 4000), rounded up to a whole number so that the output grid (a binary-exact ``save_every``)
+    ends exactly at t_end."""
+    p = Params(E=E, mu=mu, alpha=ALPHA)
+    if ctx.fast:  # long enough to decide each regime (stationary, wiggling, spinning), seconds in all
+        return float(math.ceil(recommended_t_end(p, base=1500.0, cap=4000.0)))
+    return float(math.ceil(recommended_t_end(p)))
 
 
 @_timed
@@ -75,58 +70,36 @@ def make(out_dir, ctx) -> FigureOutput:
     """Regenerate Fig. 16 into ``out_dir/fig16.png``."""
     fig, axes = new_figure(1, 2, size=(13.0, 5.0))
     numbers, notes = [], []
-    try:
-        from .. import minimal
-    except ImportError:
-        minimal = None
-        notes.append("minimal-model simulator (elastoquincke.minimal) not installed: no simulations")
-    lsa = _lsa(notes)
     ax_a, ax_b = axes[0, 0], axes[0, 1]
     panel_label(ax_a, "a")
     panel_label(ax_b, "b")
     mus = FAST_MUS if ctx.fast else MUS
     rows: list[dict] = []
-    if minimal is not None:
-        save = ctx.numerics("minimal")["save_every"]
-        pts = [
-            Point.from_values(
-                {"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save},
-                model="minimal",
-            )
-            for m in mus
-        ]
-        got = ctx.rows(pts, desc="fig16 minimal")
-        for p in pts:
-            r = dict(got[p.key])
-            s = ctx.store.summary(p.key)
-            r["omega_magnitude"] = s.get("omega_magnitude", math.nan)
-            r["omega1_magnitude"] = s.get("omega1_magnitude", math.nan)
-            rows.append(r)
-        diagram = [
-            {
-                "mu": r["mu"],
-                "regime": r["regime"] or "undecided",
-                "omega_magnitude": r["omega_magnitude"],
-                "omega1_magnitude": r["omega1_magnitude"],
-            }
-            for r in rows
-        ]
-        if hasattr(minimal, "plot_diagram"):
-            minimal.plot_diagram(E, ALPHA, diagram, None, ax=ax_a)
-        else:
-            ax_a.plot(
-                [d["mu"] for d in diagram], [d["omega_magnitude"] for d in diagram], "D", label="particle"
-            )
-            ax_a.plot(
-                [d["mu"] for d in diagram],
-                [d["omega1_magnitude"] for d in diagram],
-                "o",
-                mfc="none",
-                label="rod #2",
-            )
-            ax_a.legend(fontsize=7)
-    else:
-        note_on(ax_a, "elastoquincke.minimal is not installed")
+    save = ctx.numerics("minimal")["save_every"]
+    pts = [
+        Point.from_values(
+            {"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save},
+            model="minimal",
+        )
+        for m in mus
+    ]
+    got = ctx.rows(pts, desc="fig16 minimal")
+    for p in pts:
+        r = dict(got[p.key])
+        s = ctx.store.summary(p.key)
+        r["omega_magnitude"] = s.get("omega_magnitude", math.nan)
+        r["omega1_magnitude"] = s.get("omega1_magnitude", math.nan)
+        rows.append(r)
+    diagram = [
+        {
+            "mu": r["mu"],
+            "regime": r["regime"] or "undecided",
+            "omega_magnitude": r["omega_magnitude"],
+            "omega1_magnitude": r["omega1_magnitude"],
+        }
+        for r in rows
+    ]
+    plot_diagram(E, ALPHA, diagram, None, ax=ax_a)
     c1_sim = find_bracket(rows, "mu", side_cri1) if rows else (None, None, "")
     c2_sim = find_bracket(rows, "mu", side_cri2) if rows else (None, None, "")
     b1 = (c1_sim[0]["mu"], c1_sim[1]["mu"]) if c1_sim[0] is not None else None
@@ -140,27 +113,17 @@ def make(out_dir, ctx) -> FigureOutput:
     )
 
     # (b) dispersion: LSA lines + simulated growth rates near mu_cri1
-    c0 = c1 = math.nan
-    if lsa is not None:
-        c0, c1 = float(lsa.critical_mu0(E, ALPHA)), float(lsa.critical_mu1(E, ALPHA))
-        lo = 0.5 * c0 if math.isfinite(c0) else 100.0
-        hi = 1.6 * c1 if math.isfinite(c1) else 5000.0
-        fine = np.geomspace(lo, hi, 120 if ctx.fast else 400)
-        if minimal is not None and hasattr(minimal, "plot_dispersion"):
-            minimal.plot_dispersion(E, ALPHA, fine, None, n_sim=0, ax=ax_b)
-        else:
-            sig = np.array([lsa.leading_growth_rate(Params(E=E, mu=m, alpha=ALPHA)) for m in fine])
-            ax_b.plot(fine, sig.real, "r-", label=r"$\sigma_r$ (LSA)")
-            ax_b.plot(fine, np.abs(sig.imag), "r--", label=r"$\sigma_i$ (LSA)")
-            ax_b.axhline(0, color="k", lw=0.5)
-        log_x(ax_b)
-    else:
-        note_on(ax_b, "no minimal-model LSA installed")
-    if minimal is not None and lsa is not None and math.isfinite(c1):
+    c0, c1 = float(minimal_lsa.critical_mu0(E, ALPHA)), float(minimal_lsa.critical_mu1(E, ALPHA))
+    lo = 0.5 * c0 if math.isfinite(c0) else 100.0
+    hi = 1.6 * c1 if math.isfinite(c1) else 5000.0
+    fine = np.geomspace(lo, hi, 120 if ctx.fast else 400)
+    plot_dispersion(E, ALPHA, fine, None, n_sim=0, ax=ax_b)
+    log_x(ax_b)
+    if math.isfinite(c1):
         gmus = [float(f"{f * c1:.4g}") for f in (GROWTH_FACTORS[1:5:3] if ctx.fast else GROWTH_FACTORS)]
         gpts = []
         for m in gmus:
-            s = lsa.leading_growth_rate(Params(E=E, mu=m, alpha=ALPHA))
+            s = minimal_lsa.leading_growth_rate(Params(E=E, mu=m, alpha=ALPHA))
             period = 2 * math.pi / s.imag if s.imag > 0 else 50.0
             # 30/κ of dipole transient, then 25 periods of the linear mode; a whole number (see _t_end)
             t_end = (
@@ -194,3 +157,154 @@ def make(out_dir, ctx) -> FigureOutput:
     ]
     path = finish(fig, out_dir, 16, fast=ctx.fast, notes=notes)
     return FigureOutput(16, path, numbers, notes)
+
+
+def plot_diagram(
+    E: float, alpha: float, points: list[dict[str, Any]], path, *, ax=None, mu_cri2: float | None = None, **kw
+):
+    """Fig. 16a: Ω^mag (diamonds, particle) and Ω₁^mag (circles, rod #2) versus μ̆, coloured by regime;
+    regimes shaded (wiggling blue, spinning red) with the boundaries μ̆_cri1 (LSA) and μ̆_cri2 (given,
+    or half-way between the last wiggling and the first spinning point); the spinning branch of the
+    theory (stable solid, saddle dashed) shows where spinning coexists with wiggling."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    mu = np.array([p["mu"] for p in points], dtype=float)
+    order = np.argsort(mu)
+    mu = mu[order]
+    reg = [points[i]["regime"] for i in order]
+    om = np.array([points[i]["omega_magnitude"] for i in order])
+    om1 = np.array([points[i]["omega1_magnitude"] for i in order])
+    lo, hi = float(mu.min()), float(mu.max())
+    colors = {"stationary": "0.35", "oscillating": "tab:blue", "spinning": "tab:red", "undecided": "0.75"}
+    c1 = minimal_lsa.critical_mu1(E, alpha, **kw)
+    if mu_cri2 is None:
+        osc = [m for m, r in zip(mu, reg) if r == "oscillating"]
+        spin = [m for m, r in zip(mu, reg) if r == "spinning" and (not osc or m > max(osc))]
+        mu_cri2 = 0.5 * (max(osc) + min(spin)) if osc and spin else math.nan
+    left = c1 if math.isfinite(c1) else lo
+    right = mu_cri2 if math.isfinite(mu_cri2) else hi
+    if any(r == "oscillating" for r in reg):
+        ax.axvspan(max(lo, left), min(hi, right), color="tab:blue", alpha=0.12, lw=0)
+    if any(r == "spinning" for r in reg) and math.isfinite(mu_cri2):
+        ax.axvspan(mu_cri2, hi, color="tab:red", alpha=0.12, lw=0)
+    ax.scatter(mu, om, marker="D", s=16, c=[colors[r] for r in reg], zorder=3)
+    ax.scatter(mu, om1, marker="o", s=18, facecolors="none", edgecolors=[colors[r] for r in reg], zorder=3)
+    th1 = -np.linspace(1.50, 2.4, 600)
+    br = minimal_lsa.spinning_branch(E, alpha, th1, **kw)
+    for stable, ls in ((True, "-"), (False, "--")):
+        pts = sorted((s.mu, s.Omega) for s in br if s.stable == stable and lo <= s.mu <= hi)
+        if pts:
+            x, y = np.array(pts).T
+            ax.plot(x, y, ls, color="k", lw=0.8)
+    ymax = max(float(np.nanmax(om1)), float(np.nanmax(om)), 1e-3) * 1.08
+    ax.set_ylim(-0.03 * ymax, ymax)
+    for c, name in ((c1, "cri1"), (mu_cri2, "cri2")):
+        if math.isfinite(c) and lo <= c <= hi:
+            ax.axvline(c, color="k", lw=0.6, ls=":")
+            ax.text(c, ymax * 0.97, rf" $\breve\mu_{{{name}}}$={c:.0f}", fontsize=8, va="top")
+    handles = [
+        Line2D([], [], marker="D", ls="", color="0.3", label=r"$\bar\Omega^{mag}$ (particle)"),
+        Line2D([], [], marker="o", ls="", mfc="none", color="0.3", label=r"$\bar\Omega_1^{mag}$ (rod #2)"),
+        Line2D([], [], color="k", lw=0.8, label="spinning, theory (stable)"),
+        Line2D([], [], color="k", lw=0.8, ls="--", label="spinning, theory (saddle)"),
+        Patch(color="tab:blue", alpha=0.25, label="wiggling"),
+        Patch(color="tab:red", alpha=0.25, label="steady spinning"),
+    ]
+    ax.legend(
+        handles=handles, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3, frameon=False
+    )
+    ax.set_xlabel(r"$\breve\mu$")
+    ax.set_ylabel(r"$\bar\Omega^{mag}$, $\bar\Omega_1^{mag}$")
+    ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)
+    if own:
+        fig.tight_layout()
+        fig.savefig(path, dpi=150)
+        plt.close(fig)
+    return ax
+
+
+def plot_figure16(
+    E: float,
+    alpha: float,
+    points: list[dict[str, Any]],
+    path,
+    *,
+    mus_lsa=None,
+    n_sim: int = 9,
+    mu_cri2: float | None = None,
+    **kw,
+) -> None:
+    """Both panels of Fig. 16: (a) :func:`plot_diagram`, (b) :func:`plot_dispersion`."""
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(12.0, 4.8))
+    plot_diagram(E, alpha, points, None, ax=a, mu_cri2=mu_cri2, **kw)
+    mus_lsa = np.arange(100.0, 5000.0 + 1e-9, 50.0) if mus_lsa is None else mus_lsa
+    plot_dispersion(E, alpha, mus_lsa, None, ax=b, n_sim=n_sim, **kw)
+    a.set_title("(a) " + a.get_title(), fontsize=9)
+    b.set_title("(b) " + b.get_title(), fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
+def plot_dispersion(E: float, alpha: float, mus, path, *, n_sim: int = 0, ax=None, **kw):
+    """Fig. 16b: σ_r and σ_i of the corrected eq. sigma_linker versus μ̆ (lines) with μ̆_cri0, μ̆_cri1
+    marked, and optionally ``n_sim`` values fitted from simulations near μ̆_cri1 (symbols)."""
+    import matplotlib.pyplot as plt
+
+    mus = np.asarray(sorted(mus), dtype=float)
+    fine = np.linspace(mus.min(), mus.max(), max(400, mus.size))
+    sig = np.array([minimal_lsa.growth_rates(Params(E=E, mu=m, alpha=alpha, **kw))[0] for m in fine])
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    ax.plot(fine, sig.real, "r-", lw=1.2, label=r"$\sigma_r$ (LSA)")
+    ax.plot(fine, np.abs(sig.imag), "r--", lw=1.2, label=r"$\sigma_i$ (LSA)")
+    ax.axhline(0, color="k", lw=0.5)
+    c0, c1 = minimal_lsa.critical_mu0(E, alpha, **kw), minimal_lsa.critical_mu1(E, alpha, **kw)
+    for c, name in ((c0, "cri0"), (c1, "cri1")):
+        if math.isfinite(c) and fine[0] <= c <= fine[-1]:
+            ax.plot([c], [0], "kx", ms=8)
+            ax.annotate(
+                rf"$\breve\mu_{{{name}}}$={c:.0f}",
+                (c, 0),
+                textcoords="offset points",
+                xytext=(3, 6),
+                fontsize=8,
+            )
+    if n_sim > 0 and math.isfinite(c1):
+        sims = [
+            simulated_growth_rate(Params(E=E, mu=m, alpha=alpha, **kw))
+            for m in np.linspace(0.85 * c1, 1.15 * c1, n_sim)
+        ]
+        ax.plot(
+            [s["mu"] for s in sims],
+            [s["sigma_r"] for s in sims],
+            "bs",
+            mfc="none",
+            ms=5,
+            label=r"$\sigma_r$ (simulation)",
+        )
+        ax.plot(
+            [s["mu"] for s in sims],
+            [s["sigma_i"] for s in sims],
+            "bo",
+            mfc="none",
+            ms=5,
+            label=r"$\sigma_i$ (simulation)",
+        )
+    ax.set_xlabel(r"$\breve\mu$")
+    ax.set_ylabel(r"$\sigma_r$, $\sigma_i$")
+    ax.set_title(f"minimal model, $\\bar E$={E:g}, $\\alpha$={alpha:g}", fontsize=9)
+    ax.legend(fontsize=7)
+    if own:
+        fig.tight_layout()
+        fig.savefig(path, dpi=150)
+        plt.close(fig)
+    return ax

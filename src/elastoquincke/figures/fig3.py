@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, note_on, panel_label, timed
+from .cache import ALPHA, FigureOutput, timed
+from .captions import Number
+from .style import finish, fmt, new_figure, note_on, panel_label
 
 __all__ = ["make", "MUS"]
 
@@ -13,7 +15,7 @@ PAPER_REGIMES = {600.0: "stationary", 635.0: "oscillating", 2000.0: "spinning"}
 
 @timed
 def make(out_dir, ctx) -> FigureOutput:
-    """Regenerate Fig. 3 into ``out_dir/fig3.png`` (see :mod:`elastoquincke.figures._common`)."""
+    """Regenerate Fig. 3 into ``out_dir/fig3.png`` (see :mod:`elastoquincke.figures.cache`)."""
     runs = ctx.singles(MUS, E=E, alpha=ALPHA)
     fig, axes = new_figure(3, 1, size=(9.0, 7.5))
     notes: list[str] = []

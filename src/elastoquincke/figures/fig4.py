@@ -8,8 +8,10 @@ import math
 
 import numpy as np
 
-from ..analysis import growth_rate, local_peaks, periodic_state
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, note_on, panel_label, timed
+from ..analysis import fit_growth_rate, local_peaks, periodic_state
+from .cache import ALPHA, FigureOutput, timed
+from .captions import Number
+from .style import finish, fmt, note_on, panel_label
 
 __all__ = ["make", "MU", "E"]
 
@@ -74,7 +76,7 @@ def make(out_dir, ctx) -> FigureOutput:
     t = ds["t"].values
     om = ds["omega"].values
     kappa = float(ds.attrs.get("kappa", 1.0))
-    fit = growth_rate(t, om, kappa=kappa)
+    fit = fit_growth_rate(t, om, kappa=kappa)
 
     # (a) growing phase with the local peaks
     ta, tb = _growth_window(t, om, fit, kappa)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, note_on, panel_label, timed
+from .cache import ALPHA, FigureOutput, timed
+from .captions import Number
+from .style import finish, fmt, new_figure, note_on, panel_label
 
 __all__ = ["make", "MUS"]
 

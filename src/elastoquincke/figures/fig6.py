@@ -13,29 +13,19 @@ import math
 import numpy as np
 
 from ..thresholds import locate_thresholds
-from ._common import (
-    ALPHA,
-    FigureOutput,
-    Number,
-    finish,
-    fmt,
-    fmt_bracket,
-    log_x,
-    lsa_critical_mu,
-    mu_grid_around,
-    new_figure,
-    note_on,
-    panel_label,
-    plot_regimes,
-)
-from ._common import timed as _timed
+from .cache import ALPHA, FigureOutput, lsa_critical_mu, mu_grid_around
+from .cache import timed as _timed
+from .captions import Number
+from .style import finish, fmt, fmt_bracket, log_x, new_figure, note_on, panel_label, plot_regimes
 
 __all__ = ["make", "FIELDS", "thresholds_for"]
 
 FIELDS = (1.2, 1.5, 1.7)
 #: μ̄ grid of the full version, in units of the LSA μ̄_cri1 (finite-filament model) of each Ē.
 FULL_FACTORS = tuple(np.round(np.geomspace(0.6, 8.0, 32), 4))
-FAST_MUS = (400.0, 635.0, 1000.0, 2500.0)
+#: μ̄ of the fast version: decided at N = 21 within its t = 300 (stationary, undulating, spinning at
+#: Ē = 1.7); at N = 21 a spinning filament at μ̄ ≳ 2500 is not resolved (the run blows up).
+FAST_MUS = (400.0, 1000.0, 1600.0)
 
 
 def thresholds_for(ctx, E: float):  # noqa: N803

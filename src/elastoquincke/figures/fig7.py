@@ -10,20 +10,11 @@ import numpy as np
 
 from ..analysis import periodic_state
 from ..sweep import Point
-from ._common import (
-    ALPHA,
-    FigureOutput,
-    Number,
-    finish,
-    fmt,
-    lsa_critical_mu,
-    mu_grid_around,
-    new_figure,
-    note_on,
-    panel_label,
-)
-from ._common import timed as _timed
+from .cache import ALPHA, FigureOutput, lsa_critical_mu, mu_grid_around
+from .cache import timed as _timed
+from .captions import Number
 from .fig6 import thresholds_for
+from .style import finish, fmt, new_figure, note_on, panel_label
 
 __all__ = ["make", "optimum", "FIELDS"]
 

@@ -10,14 +10,17 @@ import numpy as np
 
 from ..params import Params
 from ..thresholds import find_bracket, side_cri1, side_cri2
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, plot_regimes, table_rows
-from ._common import timed as _timed
+from .cache import ALPHA, FigureOutput, table_rows
+from .cache import timed as _timed
+from .captions import Number
+from .style import finish, fmt, new_figure, plot_regimes
 
 __all__ = ["make", "MUS"]
 
 MUS = (500.0, 2000.0, 8000.0)
 FULL_FIELDS = tuple(float(v) for v in np.round(np.arange(0.9, 2.001, 0.05), 3))
-FAST_FIELDS = (0.9, 1.5, 2.1)
+#: Ē of the fast version: at its N = 21 the runs at Ē ≳ 2 (and at μ̄ ≳ 2000) are not resolved.
+FAST_FIELDS = (0.9, 1.5, 1.8)
 
 
 @_timed

@@ -5,8 +5,10 @@ the time-periodic state (b), shaded where the elastic and the hydrodynamic torqu
 from __future__ import annotations
 
 from ..analysis import periodic_state, torque_balance
-from ._common import ALPHA, FigureOutput, Number, finish, fmt, new_figure, note_on, panel_label
-from ._common import timed as _timed
+from .cache import ALPHA, FigureOutput
+from .cache import timed as _timed
+from .captions import Number
+from .style import finish, fmt, new_figure, note_on, panel_label
 
 __all__ = ["make"]
 

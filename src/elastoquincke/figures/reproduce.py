@@ -1,7 +1,7 @@
 """Regenerate every paper figure and write ``index.html``: each figure beside the paper's caption, and a
 table of the numbers the paper quotes next to ours.
 
-All runs go through the cache (:mod:`elastoquincke.figures._common`), so ``reproduce`` is restartable:
+All runs go through the cache (:mod:`elastoquincke.figures.cache`), so ``reproduce`` is restartable:
 killed at any point and started again, it recomputes only the runs that had not finished (a run cut
 short continues from its checkpoint) and redraws the figures. Timing per figure is printed to stderr
 and stored in ``reproduce.json``.
@@ -22,7 +22,8 @@ from typing import Any
 
 from .._version import __version__
 from ..sweep import SweepRunner, _atomic_write_text, _json_safe
-from ._common import CAPTIONS, FIGURES, FigureOutput, Number, cache_root
+from .cache import FigureOutput, cache_root
+from .captions import CAPTIONS, FIGURES, Number
 
 __all__ = ["reproduce", "figure_module", "write_index", "appendix_c_numbers"]
 
@@ -37,18 +38,8 @@ def figure_module(number: int):
 def appendix_c_numbers() -> list[Number]:
     """Appendix C table: the rigid-rod threshold Ē_cri^rod(α) (ε_sl = 0.01)."""
     paper = {0.1: "5.278", 0.3: "1.803", 0.5: "1.348", 0.7: "1.202", 0.9: "1.136"}
-    try:
-        from ..theory.rigid_rod import critical_field
-    except ImportError:
-        return [
-            Number(
-                "App. C",
-                "Ē_cri^rod, α = 0.1 … 0.9",
-                ", ".join(paper.values()),
-                "—",
-                "elastoquincke.theory.rigid_rod not installed",
-            )
-        ]
+    from ..theory.rigid_rod import critical_field
+
     out = []
     for a, p in paper.items():
         out.append(Number("App. C", f"Ē_cri^rod at α = {a:g}", p, f"{critical_field(a):.3f}", "ε_sl = 0.01"))

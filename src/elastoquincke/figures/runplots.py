@@ -5,12 +5,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import xarray as xr
 
 __all__ = ["plot_run", "animate_run", "last_period_window"]
 
@@ -95,8 +92,11 @@ def plot_run(ds: xr.Dataset, path: str | Path, *, title: str | None = None) -> P
     return path
 
 
-def animate_run(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frames: int = 200) -> Path:
-    """Write an animated GIF of the filament and particle (needs the saved shapes ``r``)."""
+def animate_run(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frames: int = 200,
+                progress=None) -> Path:
+    """Write an animated GIF of the filament and particle (needs the saved shapes ``r``).
+
+    ``progress(i, n)``, if given, is called after each frame (matplotlib's ``progress_callback``)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     if "r" not in ds:
@@ -138,6 +138,6 @@ def animate_run(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frames: 
         return line, circ, trail, txt
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=True)
-    anim.save(path, writer=PillowWriter(fps=fps))
+    anim.save(path, writer=PillowWriter(fps=fps), progress_callback=progress)
     plt.close(fig)
     return path

@@ -27,11 +27,11 @@ import math
 
 import numpy as np
 
-from ._jit import HAVE_NUMBA, njit
+from ._jit import COMPILED, njit
 from ._paper_kernels import _stencil
 from .banded import band_solve
 
-__all__ = ["HAVE_NUMBA", "bdf_system", "bdf_step", "CO"]
+__all__ = ["COMPILED", "bdf_system", "bdf_step", "bdf_advance", "CO"]
 
 #: columns (and rows) of node j are OT + 3j (tension), OY + 3j (y), OZ + 3j (z). Pivoting pairs
 #: the column of T_j with the tension equation of node j+1 (the penalty makes these rows nearly
@@ -316,3 +316,43 @@ def bdf_step(r, r_prev, T_old, theta, theta_prev, P_Q, P_3, PQ_prev, P3_prev, x_
     out[o + 4] = th_ext
     out[o + 5] = swaps
     return out
+
+
+@njit
+def bdf_advance(r, r_prev, T_old, theta, theta_prev, P_Q, P_3, PQ_prev, P3_prev, x_p, xp_prev, order,
+                n_steps, co, SS, SW, kl, ext0, lastrow, M, ext, b, rows, cols, work):
+    # pragma: no cover - compiled
+    """``n_steps`` (>= 1) steps of :func:`bdf_step` in one call (the first of order ``order``, the
+    others BDF2), stopping after the first step whose Ω or r is not finite. Returns
+    ``(out, θ_prev, n_done)``: the array of the last step taken (as :func:`bdf_step` returns it), θ^k of
+    that step and the number of steps taken — the same numbers, bit for bit, as ``n_done`` calls.
+    """
+    n = r.shape[0]
+    o_T = 5 + 2 * n
+    o_x = o_T + n
+    o_h = o_x + 3
+    done = 0
+    out = np.empty(0)
+    while done < n_steps:
+        out = bdf_step(r, r_prev, T_old, theta, theta_prev, P_Q, P_3, PQ_prev, P3_prev, x_p, xp_prev,
+                       order, co, SS, SW, kl, ext0, lastrow, M, ext, b, rows, cols, work)
+        done += 1
+        theta_prev = theta
+        theta = out[o_x + 2]
+        finite = math.isfinite(out[2])
+        for i in range(5, o_T):
+            if not math.isfinite(out[i]):
+                finite = False
+        if not finite:
+            break
+        order = 2
+        r = out[5:o_T].reshape(n, 2)
+        T_old = out[o_T:o_x]
+        x_p = out[o_x : o_x + 2]
+        P_Q = out[3]
+        P_3 = out[4]
+        r_prev = out[o_h : o_h + 2 * n].reshape(n, 2)
+        xp_prev = out[o_h + 2 * n : o_h + 2 * n + 2]
+        PQ_prev = out[o_h + 2 * n + 2]
+        P3_prev = out[o_h + 2 * n + 3]
+    return out, theta_prev, done

@@ -1,36 +1,33 @@
-"""Optional numba compilation of the hot kernels, with a plain-Python fallback.
+"""numba compilation of the hot kernels, and the package's one-time warnings.
 
-Kernel modules decorate their functions with :func:`njit`. When numba imports, that is
-``numba.njit(cache=True)`` (machine code cached on disk next to the module, so a new process only
-loads it); when it does not, the functions stay plain Python — correct, but orders of magnitude
-slower — and :data:`HAVE_NUMBA` is False so that the steppers can pick their NumPy path and say so.
+Kernel modules decorate their functions with :func:`njit`, i.e. ``numba.njit(cache=True)``: machine
+code cached on disk next to the module, so a new process only loads it. numba is a declared
+dependency; importing this module imports it (the kernel modules are imported only when a stepper is
+built, never on ``import elastoquincke``). With numba's own switch ``NUMBA_DISABLE_JIT=1`` the kernels
+run as plain Python — correct, orders of magnitude slower — and :data:`COMPILED` is False so that the
+steppers can say so (the paper scheme then uses its NumPy reference).
 """
 
 from __future__ import annotations
 
 import logging
 
+import numba as _numba
+
 log = logging.getLogger("elastoquincke.numerics")
 
-try:  # pragma: no branch - which branch runs depends on the environment
-    import numba as _numba
-except ImportError:  # numba is a declared dependency, but a broken install must not stop the package
-    _numba = None
-
-#: True when numba imported (compilation itself may still fail; the steppers check that too).
-HAVE_NUMBA = _numba is not None
+#: False when numba's JIT is disabled (``NUMBA_DISABLE_JIT``): the kernels are then plain Python.
+COMPILED = not _numba.config.DISABLE_JIT
 
 _warned: set[str] = set()
 
 
 def njit(fn):
-    """``numba.njit(cache=True)`` when numba is importable, else the function unchanged.
+    """``numba.njit(cache=True)``.
 
     ``error_model="numpy"``: a division by zero gives inf/nan (which the run control reports as a
     blow-up) instead of raising, and divisions need no zero test.
     """
-    if _numba is None:
-        return fn
     return _numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
 
 

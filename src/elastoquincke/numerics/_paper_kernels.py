@@ -1,6 +1,6 @@
 """Compiled kernels of the paper's scheme (Appendix A), used by :class:`.fast.FastPaperStepper`.
 
-One call of :func:`paper_step` does the whole step of :class:`.stepper.PaperStepper` — the tension
+One call of :func:`paper_step` does the whole step of :class:`.paper_numpy.PaperStepper` — the tension
 solve of eq. fila_T from r^k, the assembly of the coupled banded system (eqs. fila_pos, num_bc_s0_1,
 num_fix_tangent, BC_s1_r, num_force_free, num_torque_free_dis, num_PQ3) straight into row-band
 storage, and its elimination (:func:`.banded.band_solve`) — without allocating anything but the
@@ -31,10 +31,11 @@ import math
 
 import numpy as np
 
-from ._jit import HAVE_NUMBA, njit
+from ._jit import COMPILED, njit
 from .banded import band_solve
 
-__all__ = ["HAVE_NUMBA", "paper_step", "paper_diagnostics", "PRM", "BW", "ROW_OF"]
+__all__ = ["COMPILED", "paper_step", "paper_advance", "prescribed_step", "paper_diagnostics", "PRM", "BW",
+           "ROW_OF"]
 
 #: layout of the float parameter vector ``prm``
 PRM = ("h", "dt", "mu", "c", "beta_p", "kappa", "eta", "E", "alpha", "drag", "sb", "sc", "tau")
@@ -177,6 +178,48 @@ def paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow,
 
 
 @njit
+def _finite_step(out, n):  # pragma: no cover - compiled
+    """True if Ω (``out[2]``) and r^{k+1} (``out[5:5+2n]``) are finite: what the run loop checks."""
+    if not math.isfinite(out[2]):
+        return False
+    for i in range(5, 5 + 2 * n):
+        if not math.isfinite(out[i]):
+            return False
+    return True
+
+
+@njit
+def paper_advance(r, U, x_p, th, th_prev, P_Q, P_3, n_steps, prm, SS, SW, bw, ext0, lastrow, kl, M,
+                  ext, work):  # pragma: no cover - compiled
+    """``n_steps`` (>= 1) steps of :func:`paper_step` in one call, stopping after the first step whose
+    Ω or r is not finite. Returns ``(out, θ, θ_prev, θ̌, n_done)``: the array of the last step taken
+    (as :func:`paper_step` returns it), θ^{k+1} = θ^k + Δt Ω^{k+1}, θ^k, θ̌ = 2θ^k − θ^{k−1} of that
+    step and the number of steps taken — the same numbers, bit for bit, as ``n_done`` separate calls.
+    """
+    n = r.shape[0]
+    nu = 2 * n + 5
+    dt = prm[1]
+    done = 0
+    thc = th
+    out = np.empty(0)
+    while done < n_steps:
+        out = paper_step(r, U, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, ext0, lastrow, kl, M, ext,
+                         work)
+        done += 1
+        thc = 2.0 * th - th_prev
+        th_prev = th
+        th = th + dt * out[2]
+        if not _finite_step(out, n):
+            break
+        r = out[5:nu].reshape(n, 2)
+        U = out[:2]
+        x_p = out[nu + n : nu + n + 2]
+        P_Q = out[3]
+        P_3 = out[4]
+    return out, th, th_prev, thc, done
+
+
+@njit
 def paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl, M, b):
     # pragma: no cover - compiled
     """The coupled system of step 2 in row-band storage ``M`` (rows in the order of the module
@@ -280,6 +323,49 @@ def paper_assemble(r, T, t_int, x_p, th, th_prev, P_Q, P_3, prm, SS, SW, bw, kl,
         M[last + 3, cy + 1 - last - 3 + kl] += bw[21 + k]
     for i in range(4):
         b[last + i] = 0.0
+
+
+@njit
+def prescribed_step(r, U_eff, base_rhs, prm, SS, SW, bw, ext0, lastrow, kl, M, ext, work):
+    # pragma: no cover - compiled
+    """One step of :class:`.prescribed.PrescribedBaseStepper` (base driven on an arc, no sphere).
+
+    The tension of eq. fila_T from r^k with the base flux of the velocity ``U_eff``, the interior rows
+    (eq. fila_pos) and free-end rows (eq. BC_s1_r) of :func:`paper_assemble`, and the nine base rows
+    of the prescribed motion in place of the particle rows: identity on U_y, U_z, Ω, P_Q, P_3, the
+    Dirichlet base position (y_0, z_0) and h·D1 r|_0, kept in PaperStepper's row order 0..8 (not
+    :data:`ROW_OF`: these rows have their diagonal there); ``base_rhs`` holds their right-hand sides.
+    ``M``, ``ext0``, ``lastrow``, ``kl`` are those of that row order. Returns
+    ``[U_y, U_z, Ω, P_Q, P_3, y_0, z_0, …, T_0, …, T_{N−1}]``.
+    """
+    n = r.shape[0]
+    nu = 2 * n + 5
+    out = np.empty(nu + n)
+    u = out[:nu]
+    T = out[nu : nu + n]
+    tri = work[: 3 * n].reshape(3, n)
+    b = work[3 * n : 3 * n + nu]
+    t_int = work[3 * n + nu : 3 * n + nu + 2 * n].reshape(n, 2)
+    tension_solve(r, U_eff, prm, SS, SW, T, t_int, tri)
+    zero2 = np.zeros(2)
+    paper_assemble(r, T, t_int, zero2, 0.0, 0.0, 0.0, 0.0, prm, SS, SW, bw, kl, M, b)
+    h = prm[0]
+    # the particle/base rows 0..8 are replaced, here in PaperStepper's order (each then has its
+    # diagonal: identity on U_y, U_z, Ω, P_Q, P_3, then y_0, z_0, then h D1 y|_0, h D1 z|_0)
+    for i in range(9):
+        for c in range(M.shape[1]):
+            M[i, c] = 0.0
+        b[i] = base_rhs[i]
+    for i in range(7):  # rows 0..4: identity on the particle unknowns; rows 5, 6: r_0 = J
+        M[i, kl] = 1.0
+    for k in range(3):  # rows 7, 8: h D1 r|_0 = h e_r
+        cy = 5 + 2 * k
+        M[7, cy - 7 + kl] = bw[18 + k] * h
+        M[8, cy + 1 - 8 + kl] = bw[18 + k] * h
+    for i in range(nu):
+        ext[i] = ext0[i]
+    band_solve(M, b, kl, ext, lastrow, prm[12], u)
+    return out
 
 
 @njit

@@ -1,6 +1,6 @@
 r"""Second-order time stepping with implicit tension and penalty: ``scheme="bdf2"``.
 
-Why: the paper's scheme (Appendix A, :class:`~.stepper.PaperStepper`) is first order in Δt — backward
+Why: the paper's scheme (Appendix A, :class:`~.paper_numpy.PaperStepper`) is first order in Δt — backward
 Euler, with the tension T^{k+1} computed from r^k before the coupled solve — and the lagged penalty
 term μ̄β_p(1 − |r_s|²) of eq. fila_T makes it unstable beyond β_p·Δt ≈ 0.5 (Δt ≈ 5e-3 at β_p = 100),
 where it is still ~6 % off the converged growth rate. This scheme removes both limits:
@@ -44,9 +44,10 @@ from ._jit import warn_once
 from .banded import pattern_extents
 from .fast import compiled_diagnostics, stencil_arrays
 from .fd import Grid
-from .stepper import N_PARTICLE, PaperStepper, State, _tangent
+from .paper_numpy import PaperStepper
+from .state import N_PARTICLE, State, base_tangent
 
-__all__ = ["BDF2Stepper"]
+__all__ = ["BDF2Stepper", "build"]
 
 #: Pivoting threshold of the coupled solve (see :mod:`.banded`).
 PIVOT_TAU = 0.1
@@ -54,11 +55,11 @@ PIVOT_TAU = 0.1
 
 def _kernels():
     mod = importlib.import_module("elastoquincke.numerics._bdf2_kernels")
-    if not mod.HAVE_NUMBA:
+    if not mod.COMPILED:
         warn_once(
             "bdf2-python",
-            "elastoquincke: numba is unavailable; the bdf2 scheme runs its kernels as plain Python "
-            "(~1000x slower). Install numba (pip install numba), or use scheme='paper'.",
+            "elastoquincke: numba's JIT is disabled (NUMBA_DISABLE_JIT); the bdf2 scheme runs its "
+            "kernels as plain Python (~1000x slower).",
         )
     return mod
 
@@ -78,7 +79,7 @@ class BDF2Stepper:
         from . import _paper_kernels
 
         self._pk = _paper_kernels
-        self.backend = "numba" if self._k.HAVE_NUMBA else "python"
+        self.backend = "numba" if self._k.COMPILED else "python"
         self._setup()
         try:  # compile now (or load numba's on-disk cache), so that a failure is reported here
             self.step(self.step(self.initial_state()))
@@ -105,7 +106,7 @@ class BDF2Stepper:
         cols = np.zeros(cap, dtype=np.int64)
         b = np.zeros(nu)
         dummy = np.zeros((1, 1))
-        r0 = (p.alpha + g.s)[:, None] * _tangent(0.0)[None, :]
+        r0 = (p.alpha + g.s)[:, None] * base_tangent(0.0)[None, :]
         m = self._k.bdf_system(r0, r0, np.zeros(n), 0.0, 0.0, 0.0, 0.0, np.zeros(2), self._co, self._SS,
                                self._SW, 0, 0, rows, cols, dummy, b)
         kl, ku, ext0, lastrow = pattern_extents(rows[:m], cols[:m], nu)
@@ -125,28 +126,53 @@ class BDF2Stepper:
     #: the paper's initial condition (straight filament, perturbed dipole of eq. bp_perturb)
     initial_state = PaperStepper.initial_state
 
-    def step(self, st: State) -> State:
-        """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2."""
+    def _previous(self, st: State):
+        """(order, r^{k−1}, x_p^{k−1}, P_Q^{k−1}, P_3^{k−1}) of a state (order 1 at the start)."""
         n = self.grid.n
         hist = st.history
         if hist is None:
-            order, r_prev, xp_prev, pq_prev, p3_prev = 1, st.r, st.x_p, st.P_Q, st.P_3
-        else:
-            order = 2
-            r_prev = hist[: 2 * n].reshape(n, 2)
-            xp_prev = hist[2 * n : 2 * n + 2]
-            pq_prev, p3_prev = float(hist[2 * n + 2]), float(hist[2 * n + 3])
+            return 1, st.r, st.x_p, st.P_Q, st.P_3
+        return (2, hist[: 2 * n].reshape(n, 2), hist[2 * n : 2 * n + 2], float(hist[2 * n + 2]),
+                float(hist[2 * n + 3]))
+
+    def step(self, st: State) -> State:
+        """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2."""
+        order, r_prev, xp_prev, pq_prev, p3_prev = self._previous(st)
         out = self._k.bdf_step(
             st.r, r_prev, st.tension, st.theta, st.theta_prev, st.P_Q, st.P_3, pq_prev, p3_prev,
             st.x_p, xp_prev, order, self._co, self._SS, self._SW, self._kl, self._ext0, self._lastrow,
             self._M, self._ext, self._b, self._rows, self._cols, self._work,
         )
+        return self._state(out, st.step + 1, st.theta)
+
+    def advance(self, st: State, n_steps: int) -> tuple[State, int]:
+        """Up to ``n_steps`` steps in one compiled call (no Python objects per step).
+
+        Returns ``(state, n_done)``: the state after the last step taken — the same numbers, bit for
+        bit, as ``n_done`` calls of :meth:`step` — and ``n_done``, which is ``n_steps`` unless a step
+        gave a non-finite Ω or r: the loop stops after that step and returns its (non-finite) state,
+        so that the caller reports the blow-up at its time ``state.t`` (docs/architecture.md).
+        """
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        order, r_prev, xp_prev, pq_prev, p3_prev = self._previous(st)
+        out, th_prev, done = self._k.bdf_advance(
+            st.r, r_prev, st.tension, st.theta, st.theta_prev, st.P_Q, st.P_3, pq_prev, p3_prev,
+            st.x_p, xp_prev, order, n_steps, self._co, self._SS, self._SW, self._kl, self._ext0,
+            self._lastrow, self._M, self._ext, self._b, self._rows, self._cols, self._work,
+        )
+        return self._state(out, st.step + int(done), float(th_prev)), int(done)
+
+    def _state(self, out: np.ndarray, step: int, theta_prev: float) -> State:
+        """The :class:`State` of step ``step`` from the kernel's output array."""
+        n = self.grid.n
         s_r, s_T, s_x, i_th, s_h, i_thc = self._sl
         return State(
-            t=(st.step + 1) * self.dt,
-            step=st.step + 1,
+            t=step * self.dt,
+            step=step,
             theta=float(out[i_th]),
-            theta_prev=st.theta,
+            theta_prev=theta_prev,
             P_Q=float(out[3]),
             P_3=float(out[4]),
             omega=float(out[2]),
@@ -161,3 +187,10 @@ class BDF2Stepper:
     def diagnostics(self, st: State) -> dict[str, float]:
         """Torques on the particle (with θ̌ = 2θ^k − θ^{k−1}), base tension, inextensibility error."""
         return compiled_diagnostics(self._pk, self.params, st, self._SS, self._SW)
+
+
+def build(params: Params, numerics: Numerics, backend: str | None = None) -> BDF2Stepper:
+    """The registry's builder of ``scheme="bdf2"`` with the filament (compiled kernels only)."""
+    if backend == "numpy":
+        raise ValueError("scheme 'bdf2' has no NumPy implementation; use backend='numba' (or None)")
+    return BDF2Stepper(params, numerics)

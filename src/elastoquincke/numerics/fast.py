@@ -1,6 +1,6 @@
 """Compiled fast path of the paper's scheme: :class:`FastPaperStepper`.
 
-Same scheme, same numbers as :class:`~elastoquincke.numerics.stepper.PaperStepper` (Appendix A: the
+Same scheme, same numbers as :class:`~elastoquincke.numerics.paper_numpy.PaperStepper` (Appendix A: the
 tension of eq. fila_T from r^k, then one coupled backward-Euler solve of eqs. fila_pos,
 num_bc_s0_1, num_fix_tangent, BC_s1_r, num_force_free, num_torque_free_dis and num_PQ3), but the
 whole step is one numba kernel (:mod:`._paper_kernels`): tension solve by a tridiagonal sweep,
@@ -12,11 +12,11 @@ elimination with partial pivoting that follows the actual fill (:mod:`.banded`).
 The trajectory agrees with ``PaperStepper`` to round-off amplified by the conditioning of the
 coupled system (after 1000 steps at N = 201: 4e-10 in r, 1e-12 in Ω relative to the Quincke rate;
 ``tests/test_fast_stepper.py``), and a step depends on nothing but its
-:class:`~elastoquincke.numerics.stepper.State`, so checkpoint and resume are exact.
+:class:`~elastoquincke.numerics.state.State`, so checkpoint and resume are exact.
 
-If numba cannot be imported, or compiling the kernels fails, :func:`load_kernels` returns None and
-:func:`elastoquincke.numerics.stepper.make_stepper` falls back to ``PaperStepper`` with a one-time
-warning on the ``elastoquincke.numerics`` logger.
+If compiling the kernels fails (or numba is broken, or its JIT is disabled), :func:`load_kernels`
+returns None and :func:`build` — the ``scheme="paper"`` entry of :mod:`.registry` — falls back to
+``PaperStepper`` with a one-time warning on the ``elastoquincke.numerics`` logger.
 """
 
 from __future__ import annotations
@@ -28,10 +28,12 @@ import numpy as np
 
 from ..params import Numerics, Params
 from ..physics import quincke
+from ._jit import warn_once
 from .banded import pattern_extents
-from .stepper import N_PARTICLE, PaperStepper, State
+from .paper_numpy import PaperStepper
+from .state import N_PARTICLE, State
 
-__all__ = ["FastPaperStepper", "load_kernels", "compile_time", "stencil_arrays"]
+__all__ = ["FastPaperStepper", "build", "load_kernels", "compile_time", "stencil_arrays"]
 
 _KERNELS = None
 _COMPILE_S: float | None = None
@@ -52,13 +54,11 @@ def load_kernels():
     global _KERNELS, _COMPILE_S, _FAILED
     if _KERNELS is not None or _FAILED is not None:
         return _KERNELS
-    from ._jit import warn_once
-
     t0 = time.perf_counter()
     try:
         mod = importlib.import_module("elastoquincke.numerics._paper_kernels")
-        if not mod.HAVE_NUMBA:
-            raise ImportError("No module named 'numba'")
+        if not mod.COMPILED:
+            raise RuntimeError("numba's JIT compilation is disabled (NUMBA_DISABLE_JIT)")
         # compile (or load from cache) and check on a tiny problem
         p = Params(E=1.5, mu=635.0, alpha=0.3)
         st = FastPaperStepper(p, Numerics(n=11, dt=1e-3, t_end=1.0), _kernels=mod)
@@ -67,13 +67,13 @@ def load_kernels():
         st.diagnostics(s1)
         if not np.isfinite(s1.r).all():
             raise FloatingPointError("the compiled step gave non-finite numbers on a test problem")
-    except Exception as exc:  # ImportError, numba errors, anything from compilation
+    except Exception as exc:  # a broken numba, typing or lowering errors, anything from compilation
         _FAILED = f"{type(exc).__name__}: {exc}"
         warn_once(
             "numba-fallback",
             "elastoquincke: the compiled (numba) fast path is unavailable "
             f"({_FAILED}); using the NumPy/SciPy reference stepper, about 20x slower. "
-            "Install numba from PyPI (pip install numba) to get the fast path.",
+            "Repair the numba installation (pip install numba) to get the fast path.",
         )
         return None
     _COMPILE_S = time.perf_counter() - t0
@@ -111,7 +111,9 @@ class FastPaperStepper(PaperStepper):
         super().__init__(params, numerics)
         self._setup_fast()
 
-    def _setup_fast(self) -> None:
+    def _setup_fast(self, row_of=None) -> None:
+        """Kernel arrays; ``row_of``: positions of PaperStepper's rows 0..8 in the compiled system
+        (default :data:`._paper_kernels.ROW_OF`; the prescribed-base variant keeps them in place)."""
         k = self._k
         g, p = self.grid, self.params
         n, h = g.n, g.h
@@ -156,7 +158,7 @@ class FastPaperStepper(PaperStepper):
         cols = np.concatenate([self._pde_cols, self._bnd_cols])
         last = 9 + 2 * (n - 4)
         remap = np.arange(nu)
-        remap[:9] = k.ROW_OF
+        remap[:9] = k.ROW_OF if row_of is None else row_of
         remap[last : last + 4] = [last + 2, last + 3, last, last + 1]
         kl, ku, ext0, lastrow = pattern_extents(remap[rows], cols, nu)
         self._kl_fast, self._ku_fast = kl, ku
@@ -205,6 +207,39 @@ class FastPaperStepper(PaperStepper):
             theta_check=2.0 * st.theta - st.theta_prev,
         )
 
+    def advance(self, st: State, n_steps: int) -> tuple[State, int]:
+        """Up to ``n_steps`` steps in one compiled call (no Python objects per step).
+
+        Returns ``(state, n_done)``: the state after the last step taken — the same numbers, bit for
+        bit, as ``n_done`` calls of :meth:`step` — and ``n_done``, which is ``n_steps`` unless a step
+        gave a non-finite Ω or r: the loop stops after that step and returns its (non-finite) state,
+        so that the caller reports the blow-up at its time ``state.t`` (docs/architecture.md).
+        """
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        out, th, th_prev, thc, done = self._k.paper_advance(
+            st.r, st.U, st.x_p, st.theta, st.theta_prev, st.P_Q, st.P_3, n_steps, self._prm, self._SS,
+            self._SW, self._bw, self._ext0, self._lastrow, self._kl_fast, self._M, self._ext,
+            self._work,
+        )
+        i_r, i_T, i_x = self._slices
+        step = st.step + int(done)
+        return State(
+            t=step * self.dt,
+            step=step,
+            theta=float(th),
+            theta_prev=float(th_prev),
+            P_Q=float(out[3]),
+            P_3=float(out[4]),
+            omega=float(out[2]),
+            x_p=out[i_x],
+            U=out[:2],
+            r=out[i_r].reshape(-1, 2),
+            tension=out[i_T],
+            theta_check=float(thc),
+        ), int(done)
+
     def diagnostics(self, st: State) -> dict[str, float]:
         """As :meth:`PaperStepper.diagnostics`, in one compiled pass over the filament."""
         return compiled_diagnostics(self._k, self.params, st, self._SS, self._SW)
@@ -221,3 +256,24 @@ def compiled_diagnostics(kernels, params: Params, st: State, SS, SW) -> dict[str
         "tension_base": float(st.tension[0]),
         "inextensibility_error": err,
     }
+
+
+def build(params: Params, numerics: Numerics, backend: str | None = None) -> PaperStepper:
+    """The registry's builder of ``scheme="paper"`` with the filament (:func:`.registry.make_stepper`).
+
+    ``backend="numpy"``: the reference :class:`PaperStepper`; None or ``"numba"``:
+    :class:`FastPaperStepper`, or the reference with a one-time warning if the compiled kernels cannot
+    be used (compilation failed, set-up failed for this grid). Same trajectory to round-off.
+    """
+    if backend == "numpy":
+        return PaperStepper(params, numerics)
+    if load_kernels() is not None:
+        try:
+            return FastPaperStepper(params, numerics)
+        except Exception as exc:  # set-up failure for this grid: keep running, say why once
+            warn_once(
+                "fast-setup",
+                f"elastoquincke: the compiled paper stepper could not be set up ({type(exc).__name__}: "
+                f"{exc}); using the NumPy/SciPy reference stepper.",
+            )
+    return PaperStepper(params, numerics)

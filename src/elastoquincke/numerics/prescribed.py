@@ -17,8 +17,8 @@ In the simulator's own variables this is θ = π/2 + θ' (its r_s(0) = (sin θ, 
 
 Discretisation
 --------------
-:class:`PrescribedBaseStepper` subclasses :class:`~elastoquincke.numerics.stepper.PaperStepper` and keeps
-its Appendix A scheme — tension T^{k+1} from r^k (eq. fila_T with the penalty), then one backward-Euler
+:class:`PrescribedBaseStepper` subclasses :class:`~elastoquincke.numerics.paper_numpy.PaperStepper` and
+keeps its Appendix A scheme — tension T^{k+1} from r^k (eq. fila_T with the penalty), then one backward-Euler
 solve for r^{k+1} with the tension terms implicit, the same interior PDE rows, row scaling, unknown
 ordering [U_y, U_z, Ω, P_Q, P_3, y_0, z_0, …] and free-end rows — and replaces only the nine base rows:
 
@@ -32,6 +32,10 @@ Tension base condition (§2.4): 2cT_s + 6c r_ss·r_sss = −μ̄ r_s·r_t at s =
 **known** from the prescribed motion, at the new time level t^{k+1}: r_t(0) = δθ'_t e_θ and
 r_s(0) = e_r, so r_s·r_t = δθ'_t e_r·e_θ = 0 exactly (a radial tangent on a circular path). The rest of
 the condition (r_ss·r_sss from r^k) is lagged as in the paper's scheme.
+
+:class:`FastPrescribedStepper` is the same step compiled (``prescribed_step`` of
+:mod:`~elastoquincke.numerics._paper_kernels`, which reuses the paper kernel's tension solve and
+interior and free-end rows); :func:`run_prescribed` uses it unless ``backend="numpy"``.
 
 Outputs (:func:`run_prescribed`): the force of the filament on the base F = [−r_sss + T r_s]|_{s=0}
 (eq. non_elastic_force) and its torque about the pivot,
@@ -51,9 +55,13 @@ import numpy as np
 
 from ..params import Numerics, ParameterError, Params, _check, _number
 from ..physics import filament as fil
-from .stepper import N_PARTICLE, PaperStepper, State
+from ._jit import warn_once
+from .fast import FastPaperStepper, load_kernels
+from .paper_numpy import PaperStepper
+from .state import N_PARTICLE, State
 
-__all__ = ["PrescribedBaseStepper", "run_prescribed", "PRESCRIBED_VARIABLES"]
+__all__ = ["PrescribedBaseStepper", "FastPrescribedStepper", "make_prescribed_stepper", "run_prescribed",
+           "PRESCRIBED_VARIABLES"]
 
 #: Time series of :func:`run_prescribed`: name → (long_name).
 PRESCRIBED_VARIABLES = {
@@ -208,6 +216,101 @@ class PrescribedBaseStepper(PaperStepper):
         }
 
 
+class FastPrescribedStepper(PrescribedBaseStepper):
+    """:class:`PrescribedBaseStepper` with the step in one compiled kernel (``prescribed_step`` of
+    :mod:`._paper_kernels`): the same equations and rows, the tension by the tridiagonal sweep and the
+    coupled solve by the banded elimination of :class:`~.fast.FastPaperStepper`. Same trajectory to
+    round-off (``tests/test_prescribed.py``)."""
+
+    backend = "numba"
+
+    def __init__(self, params: Params, numerics: Numerics, *, delta: float, amplitude: float,
+                 sigma_i: float, _kernels=None):
+        self._k = _kernels if _kernels is not None else load_kernels()
+        if self._k is None:
+            raise RuntimeError("the numba kernels are unavailable; use PrescribedBaseStepper")
+        super().__init__(params, numerics, delta=delta, amplitude=amplitude, sigma_i=sigma_i)
+        # the set-up of the compiled paper step, on this stepper's sparsity pattern (base rows above)
+        FastPaperStepper._setup_fast(self, row_of=tuple(range(9)))
+        g = self.grid
+        self._base_rows = tuple(g.row(d, 0) for d in (g.d1, g.d2, g.d3))
+        self._base_rhs = np.empty(9)
+        self._u_eff = np.empty(2)
+
+    def _motion(self, t: float):
+        """(θ', θ'_t, r(0, t), r_s(0, t), r_t(0, t)) of the prescribed motion, with the arithmetic of
+        :meth:`angle`, :meth:`base_position`, :meth:`base_tangent` and :meth:`base_velocity`."""
+        a = self.amplitude * math.sin(self.sigma_i * t)
+        rate = self.amplitude * self.sigma_i * math.cos(self.sigma_i * t)
+        ca, sa = math.cos(a), math.sin(a)
+        J = self.pivot + self.delta * np.array([ca, sa])
+        tan = np.array([ca, sa])
+        U = self.delta * rate * np.array([-sa, ca])
+        return a, rate, J, tan, U
+
+    def step(self, st: State) -> State:
+        """Advance one time step (the scheme of :class:`PrescribedBaseStepper`, compiled)."""
+        dt, h = self.dt, self.grid.h
+        t1 = (st.step + 1) * dt
+        a, rate, J, tan, U = self._motion(t1)
+        cols, w = self._base_rows[0]
+        rs0 = w @ st.r[cols]
+        self._u_eff[:] = float(tan @ U) * rs0 / float(rs0 @ rs0)  # as solve_tension does
+        b = self._base_rhs
+        b[0], b[1], b[2], b[3], b[4] = U[0], U[1], rate, 0.0, 0.0
+        b[5], b[6], b[7], b[8] = J[0], J[1], tan[0] * h, tan[1] * h
+        out = self._k.prescribed_step(
+            st.r, self._u_eff, b, self._prm, self._SS, self._SW, self._bw, self._ext0,
+            self._lastrow, self._kl_fast, self._M, self._ext, self._work,
+        )
+        nu = self.n_unknowns
+        return State(
+            t=t1, step=st.step + 1, theta=a, theta_prev=st.theta, P_Q=float(out[3]), P_3=float(out[4]),
+            omega=rate, x_p=J, U=U, r=out[N_PARTICLE:nu].reshape(-1, 2), tension=out[nu:],
+            theta_check=a,
+        )
+
+    def base_stencil_values(self, st: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(r_s, r_ss, r_sss) at s = 0 from the one-sided second-order stencils."""
+        return tuple(w @ st.r[cols] for cols, w in self._base_rows)
+
+    def diagnostics(self, st: State) -> dict[str, float]:
+        """As :meth:`PrescribedBaseStepper.diagnostics`; max_s | |r_s| − 1 | by the compiled kernel."""
+        r_s0, r_ss0, r_sss0 = self.base_stencil_values(st)
+        T0 = float(st.tension[0])
+        F = fil.elastic_force(r_s0, r_sss0, T0)
+        torque_V = float(fil.cross(st.r[0] - self.pivot, F) + fil.cross(r_s0, r_ss0))
+        _, err = self._k.paper_diagnostics(st.r, self._SS, self._SW, st.theta_check, 0.0)
+        return {
+            "theta": st.theta,
+            "F_z": float(F[1]),
+            "F_y": float(F[0]),
+            "torque_V": torque_V,
+            "tension_base": T0,
+            "inextensibility_error": float(err),
+        }
+
+
+def make_prescribed_stepper(params: Params, numerics: Numerics, *, delta: float, amplitude: float,
+                            sigma_i: float, backend: str | None = None) -> PrescribedBaseStepper:
+    """The prescribed-oscillation stepper: compiled (``backend`` None or ``"numba"``) or the NumPy
+    :class:`PrescribedBaseStepper` (``"numpy"``, or with a one-time warning when the kernels cannot
+    be compiled)."""
+    if backend not in (None, "numba", "numpy"):
+        raise ValueError(f"backend must be one of numba, numpy or None, got {backend!r}")
+    motion = {"delta": delta, "amplitude": amplitude, "sigma_i": sigma_i}
+    if backend != "numpy" and load_kernels() is not None:
+        try:
+            return FastPrescribedStepper(params, numerics, **motion)
+        except Exception as exc:  # set-up failure for this grid: keep running, say why once
+            warn_once(
+                "fast-prescribed-setup",
+                f"elastoquincke: the compiled prescribed-oscillation stepper could not be set up "
+                f"({type(exc).__name__}: {exc}); using the NumPy/SciPy reference stepper.",
+            )
+    return PrescribedBaseStepper(params, numerics, **motion)
+
+
 def _validate(delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_every):
     delta = _number("delta", delta, "arc radius |VJ| of the base")
     if abs(delta) > 10.0:
@@ -245,6 +348,7 @@ def run_prescribed(
     beta_p: float = 100.0,
     save_every: float | None = None,
     max_inextensibility_error: float = 0.05,
+    backend: str | None = None,
 ):
     """Simulate the filament with its base rocked on an arc about V (Table 1 set-up of §4.2).
 
@@ -258,6 +362,9 @@ def run_prescribed(
         Grid points, time step (the lagged-tension scheme needs roughly β_p·dt ≲ 0.5) and final time.
     save_every
         Interval of the saved samples (default: every step).
+    backend
+        None or ``"numba"``: the compiled :class:`FastPrescribedStepper`; ``"numpy"``: the NumPy/SciPy
+        :class:`PrescribedBaseStepper`. The same trajectory to round-off.
 
     Returns
     -------
@@ -273,7 +380,8 @@ def run_prescribed(
 
     delta, amplitude, sigma_i, params, numerics = _validate(
         delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_every)
-    stepper = PrescribedBaseStepper(params, numerics, delta=delta, amplitude=amplitude, sigma_i=sigma_i)
+    stepper = make_prescribed_stepper(params, numerics, delta=delta, amplitude=amplitude, sigma_i=sigma_i,
+                                      backend=backend)
     st = stepper.initial_state()
     names = list(PRESCRIBED_VARIABLES)
     rows = [[stepper.diagnostics(st)[k] for k in names]]
@@ -305,7 +413,7 @@ def run_prescribed(
     vars_["r"] = (("s", "component"), st.r, {"units": "1", "long_name": "final filament shape r(s)"})
     attrs = {
         "model": "prescribed",
-        "scheme": "paper (Appendix A, PrescribedBaseStepper)",
+        "scheme": f"paper (Appendix A, {type(stepper).__name__})",
         "delta": delta,
         "amplitude": amplitude,
         "sigma_i": sigma_i,

@@ -2,7 +2,7 @@
 
 * :mod:`.dae` — the semi-discrete model as a DAE ``M q̇ = F(q)`` (lab and co-rotating frames);
 * :mod:`.linear` — generalised eigenvalues of its linearisation about the stationary state, the
-  exact μ̄_cri1 (registered as model ``"exact"`` of :data:`elastoquincke.theory.dispersion.CRITICAL_MODELS`);
+  exact μ̄_cri1 (model ``"exact"`` of ``elastoquincke critical --model``);
 * :mod:`.stepmap` — linearisation of the simulator's own time step (:class:`PaperStepper`);
 * :mod:`.spinning` — steady spinning as a relative equilibrium, its stability and continuation;
 * :mod:`.periodic` — self-oscillation as a periodic orbit (shooting), Floquet multipliers;

@@ -6,11 +6,12 @@ r"""Branches of the full model versus μ̄ as one dataset, simulation points, an
   (:func:`.spinning.spinning_branch`), |Ω| with stability;
 * periodic branch — limit cycles of the simulator's step map continued from a cycle found by a
   simulation (:mod:`.periodic`), amplitude (max Ω − min Ω)/2 with stability (Floquet multipliers);
-* simulation points — runs of the simulator (compiled stepper when available) from the paper's
-  initial condition (eq. bp_perturb), classified by the last quarter of Ω(t).
+* simulation points — runs of :func:`elastoquincke.simulate` from the paper's initial condition
+  (eq. bp_perturb), classified by the shared analysis layer (:mod:`elastoquincke.analysis`).
 
 :func:`branches_dataset` collects them in an ``xarray.Dataset`` (one dimension per branch,
-``<branch>_point``; special points as attributes) that :func:`plot_diagram` draws.
+``<branch>_point``; special points as attributes) that
+:func:`elastoquincke.figures.branches.plot_diagram` draws.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from ..params import Numerics, Params
 from . import linear, periodic, spinning
 
 __all__ = ["stationary_branch", "spinning_rows", "periodic_rows", "simulate_point", "branches_dataset",
-           "plot_diagram", "BRANCHES"]
+           "BRANCHES"]
 
 BRANCHES = ("stationary", "spinning", "periodic")
 
@@ -58,36 +59,23 @@ def spinning_rows(E: float, alpha: float, mu_min: float, mu_max: float, n: int =
     return {"rows": rows, "fold": fold, "stopped": br.stopped}
 
 
-def simulate_point(E: float, alpha: float, mu: float, n: int = 101, dt: float = 5e-3, t_end: float = 1500.0,
-                   state=None, **kw) -> dict:
-    """One simulation (compiled stepper if available) from eq. bp_perturb or ``state``; regime and
-    Ω amplitude from the last quarter."""
-    from ..numerics.stepper import PaperStepper
+def simulate_point(E: float, alpha: float, mu: float, n: int = 101, dt: float = 5e-3, t_end: float = 1500.0,  # noqa: N803
+                   save_every: float | None = None, **kw) -> dict:
+    """One run of :func:`elastoquincke.simulate` (the paper's scheme, from eq. bp_perturb), classified by
+    the shared analysis (:func:`elastoquincke.analysis.summary.summarize`): regime, Ω amplitude
+    (oscillating) or |mean Ω| (spinning, stationary), period; ``state`` is the final state."""
+    from ..simulation import simulate
 
+    save = 10 * dt if save_every is None else save_every
     p = Params(E=E, mu=mu, alpha=alpha, **kw)
-    stp = periodic.make_fast_stepper(p, n, dt)
-    st = state if state is not None else PaperStepper(p, Numerics(n=n, dt=dt)).initial_state()
-    K = int(round(t_end / dt))
-    k0 = int(0.75 * K)
-    om = np.empty(K - k0)
     t0 = time.perf_counter()
-    for k in range(K):
-        st = stp.step(st)
-        if k >= k0:
-            om[k - k0] = st.omega
-    lo, hi, mean = float(om.min()), float(om.max()), float(om.mean())
-    amp = 0.5 * (hi - lo)
-    if amp < 1e-4 * max(1.0, abs(mean)):
-        regime = "spinning" if abs(mean) > 1e-3 else "stationary"
-        value = abs(mean)
-    else:
-        regime, value = "oscillating", amp
-    # period from upward zero crossings of Ω − mean
-    x = om - mean
-    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
-    period = float(np.mean(np.diff(up)) * dt) if regime == "oscillating" and up.size > 2 else math.nan
-    return {"mu": mu, "regime": regime, "omega": value, "omega_mean": mean, "period": period,
-            "t_end": t_end, "n": n, "dt": dt, "wall_s": time.perf_counter() - t0, "state": st}
+    res = simulate(p, Numerics(n=n, dt=dt, t_end=t_end, save_every=save, shape_every=t_end, scheme="paper"))
+    s = res.summary()
+    regime = s["regime"]
+    value = s["omega_amplitude"] if regime == "oscillating" else abs(s["omega_mean"])
+    return {"mu": mu, "regime": regime, "omega": value, "omega_mean": s["omega_mean"], "period": s["period"],
+            "reason": s["reason"], "t_end": t_end, "n": n, "dt": dt, "wall_s": time.perf_counter() - t0,
+            "state": res.state}
 
 
 def periodic_rows(E: float, alpha: float, mu_start: float, mu_stop: float, n: int = 51, dt: float = 5e-3,
@@ -175,65 +163,3 @@ def branches_dataset(E: float, alpha: float, results: dict, n: int, **attrs):
 
     ds.attrs["elastoquincke_version"] = __version__
     return ds
-
-
-def plot_diagram(ds, path, title: str | None = None) -> None:
-    """Bifurcation diagram: Ω amplitude (periodic), |Ω| (spinning), 0 (stationary) versus μ̄;
-    solid = stable, dashed = unstable; simulation points as symbols."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    colours = {"stationary": "k", "spinning": "tab:red", "periodic": "tab:blue"}
-    labels = {"stationary": "stationary", "spinning": r"spinning $|\Omega|$",
-              "periodic": r"periodic $\Omega_{amp}$"}
-    for name in BRANCHES:
-        if f"{name}_mu" not in ds:
-            continue
-        mu = ds[f"{name}_mu"].values
-        om = ds[f"{name}_omega"].values
-        st = ds[f"{name}_stable"].values.astype(bool)
-        order = np.arange(mu.size)
-        if name == "stationary" or name == "periodic":
-            order = np.argsort(mu)
-        mu, om, st = mu[order], om[order], st[order]
-        first = True
-        for k in range(mu.size - 1):
-            ls = "-" if (st[k] and st[k + 1]) else "--"
-            ax.plot(mu[k : k + 2], om[k : k + 2], ls, color=colours[name],
-                    label=labels[name] if first else None, lw=1.6)
-            first = False
-    if "periodic_mu" in ds and "mu_cri1" in ds.attrs:
-        # supercritical Hopf: amplitude ∝ sqrt(μ − μ_cri1) between μ_cri1 and the first computed cycle
-        mu_p = ds["periodic_mu"].values
-        k = int(np.argmin(mu_p))
-        mc, m0, a0 = ds.attrs["mu_cri1"], mu_p[k], ds["periodic_omega"].values[k]
-        if m0 > mc:
-            mm = np.linspace(mc, m0, 40)
-            ax.plot(mm, a0 * np.sqrt((mm - mc) / (m0 - mc)), ":", color=colours["periodic"], lw=1.2,
-                    label=r"$\propto(\bar\mu-\bar\mu_{cri1})^{1/2}$ to the Hopf point")
-    if "simulation_mu" in ds:
-        reg = ds["simulation_regime"].values
-        mk = {"stationary": "s", "oscillating": "^", "spinning": "D"}
-        for r in ("stationary", "oscillating", "spinning"):
-            sel = reg == r
-            if np.any(sel):
-                ax.plot(ds["simulation_mu"].values[sel], ds["simulation_omega"].values[sel], mk[r],
-                        mfc="none", color="tab:green", label=f"simulation ({r})")
-    top = ax.get_ylim()[1]
-    for key, lab in (("mu_cri1", r"Hopf $\bar\mu_{cri1}$"), ("mu_fold_spinning", r"fold $\bar\mu_{sn}$")):
-        if key in ds.attrs:
-            ax.axvline(ds.attrs[key], color="0.6", lw=0.8, ls=":")
-            ax.text(ds.attrs[key], 0.12 * top, lab, rotation=90, va="center", ha="right", fontsize=8,
-                    color="0.4")
-    ax.set_xscale("log")
-    ax.set_xlabel(r"$\bar\mu$")
-    ax.set_ylabel(r"$\Omega_{amp}$ (periodic), $|\Omega|$ (spinning)")
-    ax.set_title(title or rf"$\bar E$ = {ds.attrs.get('E')}, $\alpha$ = {ds.attrs.get('alpha')}, "
-                          rf"N = {ds.attrs.get('n')} (solid: stable, dashed: unstable)")
-    ax.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)

@@ -51,7 +51,7 @@ __all__ = [
     "stationary_spectrum",
     "leading_eigenvalue",
     "track",
-    "growth_rate",
+    "exact_sigma",
     "critical_mu",
     "critical_mu_exact",
     "DEFAULT_N",
@@ -294,8 +294,9 @@ def leading_eigenvalue(params: Params, n: int = DEFAULT_N, *, guess: complex | N
     return sig, v
 
 
-def growth_rate(E: float, alpha: float, mu: float, n: int = DEFAULT_N, **kw) -> complex:
-    """Leading physical σ of the stationary state (exact discretised model)."""
+def exact_sigma(E: float, alpha: float, mu: float, n: int = DEFAULT_N, **kw) -> complex:
+    """Leading physical σ of the stationary state (exact discretised model). (Named ``growth_rate``
+    before; "growth rate" of a run is its fit, :func:`elastoquincke.analysis.fit_growth_rate`.)"""
     return leading_eigenvalue(Params(E=E, mu=mu, alpha=alpha, **kw), n)[0]
 
 
@@ -380,29 +381,11 @@ def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[f
 
 def critical_mu_exact(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
                       S: float | None = None, n: int = DEFAULT_N) -> float:
-    """μ̄_cri1 from the exact discretised stability (signature of the ``critical`` CLI registry)."""
+    """μ̄_cri1 from the exact discretised stability, with the signature of the models of the
+    ``critical --model`` command (:data:`elastoquincke.cli.theory.CRITICAL_MODELS`)."""
     kw = {"eps": eps}
     if R is not None:
         kw["R"] = R
     if S is not None:
         kw["S"] = S
     return critical_mu(E, alpha, n, **kw)
-
-
-def corotating_spectrum(params: Params, n: int = DEFAULT_N) -> Spectrum:
-    """Shortcut: :func:`stationary_spectrum` in the co-rotating frame."""
-    return stationary_spectrum(params, n, frame="corotating")
-
-
-def _register() -> None:
-    """Register ``"exact"`` in the theory registry of critical-μ̄ models, if it exists."""
-    try:
-        from ..theory import dispersion
-    except ImportError:  # theory/ not there: the CLI of this package still offers ``stability``
-        return
-    reg = getattr(dispersion, "register_critical_model", None)
-    if reg is not None:
-        reg("exact", critical_mu_exact)
-
-
-_register()

@@ -10,7 +10,8 @@ Appendix D (:mod:`elastoquincke.theory.minimal_lsa`) checks that code:
 
 * :func:`stationary_eigenvalues` — eigenvalues of the 3×3 Jacobian (the neutral rotation of the 4×4
   problem is gone; −κ is the decoupled dipole mode); the other two are σ± of eq. sigma_linker;
-* :func:`critical_mu` — μ̆_cri1 by Brent's method on the leading σ_r;
+* :func:`critical_mu1` — μ̆_cri1 by Brent's method on the leading σ_r (the numerical counterpart of
+  :func:`elastoquincke.theory.minimal_lsa.critical_mu1`);
 * :func:`spinning_branch` — pseudo-arclength continuation of the spinning fixed points in log μ̆,
   with the fold (saddle-node) located;
 * :func:`shoot` / :func:`periodic_branch` — limit cycles (scipy ``solve_ivp``, DOP853) and their
@@ -29,7 +30,7 @@ from ..params import Params
 from ..physics import minimal as phys
 from .continuation import continue_branch, newton
 
-__all__ = ["stationary_point", "jacobian", "stationary_eigenvalues", "critical_mu", "spinning_state",
+__all__ = ["stationary_point", "jacobian", "stationary_eigenvalues", "critical_mu1", "spinning_state",
            "spinning_branch", "MinimalOrbit", "shoot", "periodic_branch"]
 
 
@@ -69,7 +70,7 @@ def _leading_nontrivial(params: Params) -> complex:
     return complex(s.real, abs(s.imag))
 
 
-def critical_mu(E: float, alpha: float, mu_range=(10.0, 1e6), **kw) -> float:
+def critical_mu1(E: float, alpha: float, mu_range=(10.0, 1e6), **kw) -> float:
     """μ̆_cri1: leading σ_r = 0 (scan then Brent)."""
     base = Params(E=E, mu=1.0, alpha=alpha, **kw)
     f = lambda m: _leading_nontrivial(base.replace(mu=m)).real  # noqa: E731

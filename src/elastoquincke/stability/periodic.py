@@ -1,7 +1,7 @@
 r"""Self-oscillation as a periodic orbit of the simulator's step map; discrete relative equilibria.
 
-The Appendix A step (:class:`PaperStepper`, or its compiled twin ``FastPaperStepper`` when numba
-is there — same numbers) is exactly equivariant under rigid motions of the mechanical part with the
+The Appendix A step (:class:`PaperStepper`, or its compiled twin ``FastPaperStepper`` when its
+kernels compile — same numbers) is exactly equivariant under rigid motions of the mechanical part with the
 lab-frame dipole held fixed (the torque sees Ē P_y, the dipole equations rotate covariantly, eq.
 num_PQ3 with eq. theta_small, and θ̌ shifts with θ). So it acts on the *reduced* state
 
@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse.linalg as spla
 
-from ..numerics.stepper import PaperStepper, State
+from ..numerics.registry import make_stepper
+from ..numerics.state import State
 from ..params import Numerics, Params
 
 __all__ = ["make_fast_stepper", "ReducedMap", "discrete_spinning", "DiscreteSpinning", "PeriodicOrbit",
@@ -44,16 +45,9 @@ __all__ = ["make_fast_stepper", "ReducedMap", "discrete_spinning", "DiscreteSpin
 
 
 def make_fast_stepper(params: Params, n: int, dt: float):
-    """The compiled stepper if numba is available, else :class:`PaperStepper` (same scheme)."""
-    nm = Numerics(n=n, dt=dt, t_end=max(dt, 1.0))
-    try:
-        from ..numerics.fast import FastPaperStepper, load_kernels
-
-        if load_kernels() is not None:
-            return FastPaperStepper(params, nm)
-    except ImportError:  # pragma: no cover - numba path not there
-        pass
-    return PaperStepper(params, nm)
+    """The paper scheme's stepper from :func:`~elastoquincke.numerics.registry.make_stepper`: compiled,
+    or the NumPy reference (same scheme, same numbers) if the kernels cannot be compiled."""
+    return make_stepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0), scheme="paper"))
 
 
 def _rot(theta: float) -> np.ndarray:

@@ -24,7 +24,8 @@ import math
 
 import numpy as np
 
-from ..numerics.stepper import PaperStepper, State
+from ..numerics.registry import make_stepper
+from ..numerics.state import State
 from ..params import Numerics, Params
 
 __all__ = ["state_to_vector", "vector_to_state", "stationary_state", "step_jacobian", "step_modes",
@@ -70,7 +71,7 @@ def step_jacobian(params: Params, n: int, dt: float, state: State | None = None,
     """
     if rel_step is None:
         rel_step = min(1e-6, 4e-4 / n**2)
-    stepper = PaperStepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0)))
+    stepper = make_stepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0), scheme="paper"), backend="numpy")
     st0 = state if state is not None else stationary_state(params, n)
     z0 = state_to_vector(st0)
     sc = _scales(params, n)

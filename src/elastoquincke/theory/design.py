@@ -29,7 +29,8 @@ from typing import Any
 from ..params import ParameterError, Params
 from . import dispersion, quincke, rigid_rod
 
-__all__ = ["DesignResult", "design", "example_inputs", "parse_quantity", "INPUTS", "VACUUM_PERMITTIVITY"]
+__all__ = ["DesignResult", "design", "example_inputs", "input_to_si", "parse_quantity", "INPUTS",
+           "VACUUM_PERMITTIVITY"]
 
 #: ε₀ in F/m (CODATA 2018).
 VACUUM_PERMITTIVITY = 8.8541878128e-12
@@ -177,6 +178,14 @@ class DesignResult:
         out = asdict(self)
         out["units"] = dict(self.UNITS)
         return out
+
+
+def input_to_si(name: str, value: Any) -> float:
+    """One input of :func:`design` in SI units (permittivities: absolute, F/m); ParameterError naming
+    the input for an unknown name, unreadable or mismatched units, or a value that is not positive."""
+    if name not in INPUTS:
+        raise ParameterError(f"unknown design input {name!r}; known: {', '.join(INPUTS)}")
+    return _permittivity_si(value, name) if "permittivity" in name else _to_si(value, name)
 
 
 def design(viscosity, solvent_conductivity, particle_conductivity, solvent_permittivity,

@@ -45,13 +45,13 @@ Which root is physical (evidence in docs/theory.md)
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq, root
 
-from ..params import ParameterError, Params
+from ..params import Params
 from . import ehd
 
 __all__ = [
@@ -62,12 +62,9 @@ __all__ = [
     "hsig_printed_residual",
     "find_roots",
     "physical_root",
-    "growth_rate",
-    "growth_rate_curve",
+    "lsa_sigma",
+    "lsa_sigma_curve",
     "critical_mu",
-    "CRITICAL_MODELS",
-    "register_critical_model",
-    "critical_model",
     "cleared_relation",
     "appendix_b_polynomials",
 ]
@@ -315,18 +312,20 @@ def _params(E, mu, alpha, eps, R, S) -> Params:
     return Params(**kwargs)
 
 
-def growth_rate(E: float, alpha: float, mu: float, model: str = "leading-order", *,
-                eps: float = 0.01, R: float | None = None, S: float | None = None) -> complex:
-    """Complex growth rate σ = σ̂/μ̄ of the physical root (eq. hsig); ``nan+nanj`` if there is none."""
+def lsa_sigma(E: float, alpha: float, mu: float, model: str = "leading-order", *,
+              eps: float = 0.01, R: float | None = None, S: float | None = None) -> complex:
+    """Complex growth rate σ = σ̂/μ̄ of the physical root (eq. hsig); ``nan+nanj`` if there is none.
+
+    (Named ``growth_rate`` before; "growth rate" of a run is its fit,
+    :func:`elastoquincke.analysis.fit_growth_rate`, and the ``growth_rate`` of a run's summary.)"""
     r = physical_root(_params(E, mu, alpha, eps, R, S), model)
     return complex("nan+nanj") if r is None else r.sigma
 
 
-def growth_rate_curve(E: float, alpha: float, mus: Iterable[float], model: str = "leading-order", *,
-                      eps: float = 0.01, R: float | None = None, S: float | None = None) -> np.ndarray:
+def lsa_sigma_curve(E: float, alpha: float, mus: Iterable[float], model: str = "leading-order", *,
+                    eps: float = 0.01, R: float | None = None, S: float | None = None) -> np.ndarray:
     """σ(μ̄) of the physical root for each μ̄ in ``mus`` (complex array; nan where no root)."""
-    return np.array([growth_rate(E, alpha, float(m), model, eps=eps, R=R, S=S) for m in mus],
-                    dtype=complex)
+    return np.array([lsa_sigma(E, alpha, float(m), model, eps=eps, R=R, S=S) for m in mus], dtype=complex)
 
 
 def critical_mu(E: float, alpha: float, model: str = "leading-order", *, eps: float = 0.01,
@@ -342,7 +341,7 @@ def critical_mu(E: float, alpha: float, model: str = "leading-order", *, eps: fl
     _params(E, 1.0, alpha, eps, R, S)  # validate
 
     def sr(mu: float) -> float:
-        g = growth_rate(E, alpha, mu, model, eps=eps, R=R, S=S)
+        g = lsa_sigma(E, alpha, mu, model, eps=eps, R=R, S=S)
         return g.real
 
     lo, hi = mu_range
@@ -358,45 +357,6 @@ def critical_mu(E: float, alpha: float, model: str = "leading-order", *, eps: fl
     return math.nan
 
 
-# ---- registry of critical-μ̄ models (the CLI ``critical --model`` reads it) ------------------------------
-CriticalFn = Callable[..., float]
-
-#: name → fn(E, alpha, *, eps=0.01, R=None, S=None) -> μ̄_cri1. Other modules may register more
-#: models (e.g. the exact discretised stability as "exact") with :func:`register_critical_model`.
-CRITICAL_MODELS: dict[str, CriticalFn] = {}
-
-
-def register_critical_model(name: str, fn: CriticalFn) -> None:
-    """Register ``fn(E, alpha, *, eps, R, S) -> mu_cri1`` under ``name`` (replaces an existing one)."""
-    CRITICAL_MODELS[name] = fn
-
-
-#: models registered by modules outside theory/, imported on first request (keeps this import light)
-_LAZY_MODELS = {"exact": "elastoquincke.stability.linear"}
-
-
-def critical_model(name: str) -> CriticalFn:
-    """The registered μ̄_cri1 function ``name``; ParameterError listing the known names otherwise."""
-    if name not in CRITICAL_MODELS and name in _LAZY_MODELS:
-        import importlib
-
-        importlib.import_module(_LAZY_MODELS[name])  # registers itself on import
-    try:
-        return CRITICAL_MODELS[name]
-    except KeyError:
-        known = sorted(set(CRITICAL_MODELS) | set(_LAZY_MODELS))
-        raise ParameterError(f"model must be one of {', '.join(known)}, got {name!r}") from None
-
-
-def _lsa_critical(model: str) -> CriticalFn:
-    def fn(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
-           S: float | None = None) -> float:
-        return critical_mu(E, alpha, model, eps=eps, R=R, S=S)
-
-    fn.__name__ = f"critical_mu_{model.replace('-', '_')}"
-    fn.__doc__ = f"μ̄_cri1 from the {model} LSA (see :func:`critical_mu`)."
-    return fn
-
-
-for _m in MODELS:
-    register_critical_model(_m, _lsa_critical(_m))
+#: Old names of :func:`lsa_sigma` and :func:`lsa_sigma_curve`, kept for existing scripts; use the new ones.
+growth_rate = lsa_sigma
+growth_rate_curve = lsa_sigma_curve

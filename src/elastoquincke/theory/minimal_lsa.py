@@ -63,7 +63,7 @@ __all__ = [
     "leading_growth_rate",
     "critical_mu0",
     "critical_mu1",
-    "SpinningState",
+    "MinimalSpinningState",
     "spinning_point",
     "spinning_state",
     "spinning_states",
@@ -324,8 +324,9 @@ def critical_mu1(
 # Steady spinning: fixed points of the reduced system
 # --------------------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class SpinningState:
-    """A steadily spinning state: constant Ω and θ₁, lab-frame dipole (P_y, P_z) fixed.
+class MinimalSpinningState:
+    """A steadily spinning state of the two-rod minimal model: constant Ω and θ₁, lab-frame dipole
+    (P_y, P_z) fixed (the full model's is :class:`elastoquincke.stability.spinning.SpinningState`).
 
     ``eigenvalues``: of the Jacobian of the reduced system (θ₁, P_y, P_z); ``stable`` if all have
     negative real part.
@@ -368,16 +369,10 @@ def reduced_jacobian(params: Params, z: np.ndarray, rel_step: float = 1e-7) -> n
     return J
 
 
-def _spin_residual(Omega, theta1, params):
-    Py, Pz = _lab_dipole_spinning(params, Omega)
-    Om, Om1, _, _ = phys.velocities(0.0, theta1, Py, Pz, params)
-    return Om - Omega, Om1
-
-
 def _make_state(params, Omega, theta1):
     Py, Pz = _lab_dipole_spinning(params, Omega)
     ev = np.linalg.eigvals(reduced_jacobian(params, np.array([theta1, Py, Pz])))
-    return SpinningState(params.mu, float(Omega), float(theta1), float(Py), float(Pz), ev)
+    return MinimalSpinningState(params.mu, float(Omega), float(theta1), float(Py), float(Pz), ev)
 
 
 def _branch_mu(E: float, alpha: float, theta1: float, **kw) -> tuple[float, float]:
@@ -409,7 +404,7 @@ def _branch_mu(E: float, alpha: float, theta1: float, **kw) -> tuple[float, floa
     return mu, Om
 
 
-def spinning_point(E: float, alpha: float, theta1: float, **kw) -> SpinningState | None:
+def spinning_point(E: float, alpha: float, theta1: float, **kw) -> MinimalSpinningState | None:
     """The spinning state (Ω > 0) whose rods make the angle θ₁ (< 0), or None if there is none."""
     mu, Om = _branch_mu(E, alpha, theta1, **kw)
     if not math.isfinite(mu):
@@ -417,7 +412,7 @@ def spinning_point(E: float, alpha: float, theta1: float, **kw) -> SpinningState
     return _make_state(Params(E=E, mu=mu, alpha=alpha, **kw), Om, theta1)
 
 
-def spinning_branch(E: float, alpha: float, theta1_values=None, **kw) -> list[SpinningState]:
+def spinning_branch(E: float, alpha: float, theta1_values=None, **kw) -> list[MinimalSpinningState]:
     """The spinning branch (Ω > 0) traced in θ₁ (closed form, see :func:`_branch_mu`).
 
     Parameterising by θ₁ passes the fold smoothly. Default grid: θ₁ from −0.05 to −3.1.
@@ -429,7 +424,7 @@ def spinning_branch(E: float, alpha: float, theta1_values=None, **kw) -> list[Sp
     return [s for s in out if s is not None]
 
 
-def spinning_fold(E: float, alpha: float, **kw) -> SpinningState | None:
+def spinning_fold(E: float, alpha: float, **kw) -> MinimalSpinningState | None:
     """The saddle-node of the spinning branch: the smallest μ̆ at which a spinning state exists."""
     from scipy.optimize import minimize_scalar
 
@@ -448,7 +443,7 @@ def spinning_fold(E: float, alpha: float, **kw) -> SpinningState | None:
     return spinning_point(E, alpha, float(r.x), **kw)
 
 
-def spinning_states(params: Params) -> list[SpinningState]:
+def spinning_states(params: Params) -> list[MinimalSpinningState]:
     """All spinning states with Ω > 0 at this μ̆ (stable first); empty below the fold."""
     E, alpha, kw = params.E, params.alpha, _extra(params)
     grid = -np.linspace(0.05, 3.1, 246)
@@ -465,7 +460,7 @@ def spinning_states(params: Params) -> list[SpinningState]:
     return out
 
 
-def spinning_state(params: Params) -> SpinningState | None:
+def spinning_state(params: Params) -> MinimalSpinningState | None:
     """The stable spinning state (Ω > 0) at this μ̆, or None."""
     st = [s for s in spinning_states(params) if s.stable]
     return st[0] if st else None

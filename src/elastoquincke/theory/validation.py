@@ -226,9 +226,6 @@ def plot_validation(results: list[CaseResult], directory: str | Path, *, periods
     """Figures like Figs. 11 (F_z) and 12 (Γ_x|_V): one panel per case over the last ``periods``
     periods; numerical solid, full formula dashed, leading order dot-dashed. Needs results made with
     ``keep_dataset=True``. Returns the two PNG paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     directory = Path(directory)

@@ -1,0 +1,141 @@
+"""The time schemes of the simulator and :func:`make_stepper`, which builds the stepper of a run.
+
+One table, :data:`SCHEME_TABLE`, lists every scheme: its name, order in Δt, a one-line description,
+a stability hint for blow-up messages, and, per model variant, where its stepper is built (a
+``"module:function"`` path, imported only when a stepper is made). This module imports nothing but the
+standard library, so :mod:`elastoquincke.params` takes the allowed scheme names from it, and listing
+the schemes (``--help``, validation) never loads compiled kernels.
+
+Model variants: ``"full"`` — the sphere with its planar filament (``Params(filament=True)``);
+``"particle"`` — the lone sphere (``Params(filament=False)``); see :func:`model_of`.
+
+A new scheme is one module with a ``build(params, numerics, backend)`` function that returns a stepper
+(the interface is described in ``docs/architecture.md``), one :class:`SchemeInfo` entry below, and a
+test. Builders raise ``ValueError`` for a ``backend`` they do not provide.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:  # annotations only: params imports this module
+    from ..params import Numerics, Params
+
+__all__ = ["SchemeInfo", "SCHEME_TABLE", "BACKENDS", "scheme_names", "scheme_info", "model_of",
+           "make_stepper"]
+
+#: Implementations a caller may ask for: ``"numba"`` — compiled kernels (the default; the paper
+#: scheme falls back to NumPy with a one-time warning when they cannot be compiled); ``"numpy"`` — the
+#: straightforward NumPy/SciPy :class:`~.paper_numpy.PaperStepper` (``scheme="paper"`` only).
+BACKENDS = ("numba", "numpy")
+
+
+def _no_hint(params: Params, dt: float) -> str | None:
+    return None
+
+
+@dataclass(frozen=True)
+class SchemeInfo:
+    """What the simulator needs to know of a time scheme without building it.
+
+    ``builders`` maps a model variant (:func:`model_of`) to ``"module:function"``, the function being
+    called as ``function(params, numerics, backend)``. ``stability_hint(params, dt)`` returns a sentence
+    for the blow-up message when Δt is known to be beyond the scheme's stability limit, else None.
+    """
+
+    name: str
+    order: int
+    description: str
+    builders: Mapping[str, str]
+    stability_hint: Callable[[Any, float], str | None] = field(default=_no_hint)
+    #: True: the step size is chosen by error control (``Numerics.rtol``, ``atol``); ``Numerics.dt`` is
+    #: the first step, and one ``step`` of the stepper goes from one saved sample to the next
+    adaptive: bool = False
+
+    def builder(self, model: str) -> Callable:
+        """The stepper builder of this scheme for ``model`` (imports its module)."""
+        try:
+            target = self.builders[model]
+        except KeyError:
+            raise ValueError(
+                f"scheme {self.name!r} has no stepper for the model {model!r} "
+                f"(it has: {', '.join(self.builders)})"
+            ) from None
+        module, _, attr = target.partition(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+def _paper_hint(params: Params, dt: float) -> str | None:
+    """Appendix A lags the penalty term of eq. fila_T: stable only for β_p·Δt ≲ 0.5 with the filament."""
+    bdt = params.beta_p * dt
+    if params.filament and bdt > 0.5:
+        return (
+            f"The paper's lagged-tension scheme is stable only for beta_p*dt <~ 0.5 (here "
+            f"beta_p*dt = {bdt:.3g}): reduce dt to <= {0.5 / params.beta_p:.3g}."
+        )
+    return None
+
+
+_PKG = "elastoquincke.numerics"
+
+#: Every time scheme, in the order they are listed to users (the first is not implied to be the default;
+#: that is :attr:`elastoquincke.params.Numerics.scheme`).
+SCHEME_TABLE: tuple[SchemeInfo, ...] = (
+    SchemeInfo(
+        name="bdf2",
+        order=2,
+        description="second-order BDF with the tension solved together with the shape",
+        builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build"},
+    ),
+    SchemeInfo(
+        name="bdf2-adaptive",
+        order=2,
+        description="bdf2 with error estimate and step-size control (Numerics.rtol, atol)",
+        builders={"full": f"{_PKG}.bdf2_adaptive:build"},
+        adaptive=True,
+    ),
+    SchemeInfo(
+        name="paper",
+        order=1,
+        description="the paper's Appendix A scheme: backward Euler with the tension lagged",
+        builders={"full": f"{_PKG}.fast:build", "particle": f"{_PKG}.particle:build"},
+        stability_hint=_paper_hint,
+    ),
+)
+
+_BY_NAME = {s.name: s for s in SCHEME_TABLE}
+
+
+def scheme_names() -> tuple[str, ...]:
+    """Names of the registered schemes (what ``Numerics(scheme=...)`` accepts)."""
+    return tuple(_BY_NAME)
+
+
+def scheme_info(name: str) -> SchemeInfo:
+    """The :class:`SchemeInfo` of a scheme; ``ValueError`` naming the known ones if there is none."""
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise ValueError(f"unknown scheme {name!r}; known: {', '.join(_BY_NAME)}") from None
+
+
+def model_of(params: Params) -> str:
+    """The model variant a parameter set describes: ``"full"`` or ``"particle"``."""
+    return "full" if params.filament else "particle"
+
+
+def make_stepper(params: Params, numerics: Numerics, backend: str | None = None):
+    """The stepper for a parameter set: the scheme ``numerics.scheme`` for the model of ``params``.
+
+    ``backend``: None or ``"numba"`` — the compiled implementation (``scheme="paper"``:
+    :class:`~.fast.FastPaperStepper`, or the NumPy reference with a one-time warning on the
+    ``elastoquincke.numerics`` logger if the kernels cannot be compiled); ``"numpy"`` — the reference
+    :class:`~.paper_numpy.PaperStepper` (``scheme="paper"`` only). Both give the same trajectory to
+    round-off. The lone sphere has one NumPy implementation for every backend.
+    """
+    if backend is not None and backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {', '.join(BACKENDS)} or None, got {backend!r}")
+    return scheme_info(numerics.scheme).builder(model_of(params))(params, numerics, backend)

@@ -1,0 +1,78 @@
+"""Start-up of the CLI (issue: ``elastoquincke --help`` imports nothing heavy) and its command table."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from elastoquincke.cli import COMMANDS, main
+from elastoquincke.cli._app import summary
+
+HEAVY = ("matplotlib", "pint", "xarray", "dask", "numba", "scipy", "numpy", "h5py", "elastoquincke.theory",
+         "elastoquincke.stability", "elastoquincke.sweep", "elastoquincke.figures",
+         "elastoquincke.numerics.fast",
+         "elastoquincke.simulation")
+
+
+def test_help_imports_no_command_module_and_nothing_heavy():
+    code = (
+        "import sys\n"
+        "from elastoquincke.cli import main\n"
+        "try:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+        f"heavy = {HEAVY!r}\n"
+        "print(sorted(m for m in sys.modules if m.startswith(heavy) or m.startswith('elastoquincke.cli.')))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert "Commands:" in out
+    assert out.strip().splitlines()[-1] == "['elastoquincke.cli._app']"
+
+
+def test_every_row_of_the_table_is_a_command_of_that_name():
+    ctx = click.Context(main)
+    for name, (module, text) in COMMANDS.items():
+        cmd = main.get_command(ctx, name)
+        assert cmd is not None and cmd.name == name, (name, module)
+        assert sys.modules[f"elastoquincke.cli.{module}"]
+        # one short line in `elastoquincke --help`, a whole phrase
+        assert len(text) <= 60 and text.endswith(".") and not text.endswith(("Fig.", "eq.")), name
+    assert set(main.list_commands(ctx)) == set(COMMANDS)
+
+
+def test_help_lists_the_table_summaries_on_one_line_each():
+    r = CliRunner().invoke(main, ["--help"], prog_name="elastoquincke", terminal_width=100)
+    assert r.exit_code == 0
+    for name, (_module, text) in COMMANDS.items():
+        assert f"{name}  " in r.output and text in r.output, name
+
+
+@pytest.mark.parametrize(
+    ("help_text", "expected"),
+    [
+        ("Fig. 16a: magnitudes of Omega versus mu. More text.", "Fig. 16a: magnitudes of Omega versus mu."),
+        ("A short run (the swimmer of Fig. 7b): writes files. Then more.",
+         "A short run (the swimmer of Fig. 7b): writes files."),
+        ("Uses eq. hsig and e.g. the full model.\n\nSecond paragraph.",
+         "Uses eq. hsig and e.g. the full model."),
+    ],
+)
+def test_summary_of_a_sub_command_is_not_cut_after_an_abbreviation(help_text, expected):
+    assert summary(click.Command("x", help=help_text)) == expected
+
+
+def test_an_unknown_command_is_a_usage_error():
+    r = CliRunner().invoke(main, ["no-such-command"], prog_name="elastoquincke")
+    assert r.exit_code == 2 and "No such command" in r.output
+
+
+def test_every_command_module_has_its_rows_in_the_table():
+    """A command module that is not in :data:`COMMANDS` would never be imported, its commands lost."""
+    from pathlib import Path
+
+    import elastoquincke.cli as cli
+
+    modules = {p.stem for p in Path(cli.__file__).parent.glob("*.py") if not p.stem.startswith("_")}
+    assert modules == {module for module, _text in COMMANDS.values()}

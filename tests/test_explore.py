@@ -1,0 +1,293 @@
+"""The live explorer (``elastoquincke explore``): its server endpoints, its simulation, and the page in a
+real headless Chromium (Playwright for Python).
+
+The browser test skips with a reason where Playwright (``pip install -e ".[browser]"``) or a Chromium
+binary is absent; it never downloads a browser (it uses the system's Chromium, which ``.ci/run``
+installs). Physics here is only what the page must show: at Ē = 1.5, α = 0.3 the stationary state is
+stable at μ̄ = 600 and the object spins at μ̄ = 2000 (paper Figs. 3 and 6: μ̄_cri1 ≈ 635, μ̄_cri2 ≈ 1000
+at this Ē, α; at the coarse N = 31 used here the same holds, the spin rate being 0.40 instead of the
+0.49 of N = 51).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+import urllib.error
+import urllib.request
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from elastoquincke import Numerics, ParameterError, Params, load_toml
+from elastoquincke.cli import main
+from elastoquincke.explore import Explorer, make_server, to_command, to_toml
+
+SMALL = Numerics(n=31, dt=1e-2, t_end=1000.0, eps_P=0.05)
+
+
+def _get(url: str, timeout: float = 10.0):
+    with urllib.request.urlopen(url, timeout=timeout) as r:
+        return r.status, r.headers.get("Content-Type", ""), r.read()
+
+
+def _post(url: str, obj, timeout: float = 10.0) -> tuple[int, dict]:
+    data = obj if isinstance(obj, bytes) else json.dumps(obj).encode()
+    req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(req, timeout=timeout) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as exc:
+        return exc.code, json.loads(exc.read())
+
+
+def _wait(pred, timeout: float, step: float = 0.1):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = pred()
+        if value:
+            return value
+        time.sleep(step)
+    return pred()
+
+
+@pytest.fixture()
+def server():
+    srv = make_server(Explorer(Params(E=1.5, mu=600.0, alpha=0.3), SMALL, speed=1e4), port=0)
+    srv.serve_in_thread()
+    try:
+        yield srv
+    finally:
+        srv.close()
+
+
+def _state(srv) -> dict:
+    return json.loads(_get(srv.url + "state")[2])
+
+
+def _params_of_command(command: str) -> tuple[Params, Numerics]:
+    """What ``elastoquincke run`` would run for this command line (its own option parsing)."""
+    from elastoquincke.cli.run import params_from_flags, run
+
+    args = shlex.split(command)
+    assert args[:2] == ["elastoquincke", "run"]
+    ctx = run.make_context("run", args[2:])
+    own = {"config", "out", "overwrite", "resume_file", "progress", "checkpoint_every", "as_json"}
+    return params_from_flags(ctx.params["config"], {k: v for k, v in ctx.params.items() if k not in own})
+
+
+# ---- server, no browser ----------------------------------------------------------------------------------
+
+def test_page_events_and_state(server):
+    status, ctype, body = _get(server.url)
+    assert status == 200 and ctype.startswith("text/html")
+    assert b'<canvas id="view"' in body and b"EventSource" in body
+    with urllib.request.urlopen(server.url + "events", timeout=10) as r:
+        assert r.headers["Content-Type"] == "text/event-stream"
+        frames = []
+        while len(frames) < 3:
+            line = r.readline()
+            if line.startswith(b"data: "):
+                frames.append(json.loads(line[6:]))
+    f = frames[-1]
+    assert len(f["y"]) == len(f["z"]) == SMALL.n
+    # the filament leaves the sphere at the surface: |r(0) - x_p| = alpha (eq. nonbr_s0), to rounding
+    assert math.hypot(f["y"][0], f["z"][0]) == pytest.approx(0.3, abs=2e-5)
+    assert f["params"] == {"E": 1.5, "mu": 600.0, "alpha": 0.3}
+    assert frames[0]["seq"] < frames[1]["seq"] < frames[2]["seq"]
+    assert sum(len(fr["trace"]) for fr in frames) > 0
+    assert all(b[0] > a[0] for fr in frames for a, b in zip(fr["trace"], fr["trace"][1:]))
+
+
+def test_bad_input_is_refused_and_the_server_keeps_running(server):
+    status, body = _post(server.url + "control", {"action": "set", "values": {"mu": "-5"}})
+    assert status == 400 and body["ok"] is False
+    assert body["error"] == "mu (elasto-electro-viscous number) must be > 0, got -5"
+    status, body = _post(server.url + "control", {"action": "set", "values": {"E": "abc"}})
+    assert status == 400 and "E (field strength / Quincke threshold field) must be a real number" in body["error"]
+    status, body = _post(server.url + "control", {"action": "set", "values": {"gamma": 1}})
+    assert status == 400 and "unknown setting 'gamma'" in body["error"]
+    status, body = _post(server.url + "control", {"action": "explode"})
+    assert status == 400 and "unknown action" in body["error"]
+    status, body = _post(server.url + "control", b"{not json")
+    assert status == 400 and "not a JSON object" in body["error"]
+    status, body = _post(server.url + "control", {"action": "set", "values": {"speed": "fast"}})
+    assert status == 400 and "speed" in body["error"]
+    # nothing changed, and the simulation still advances
+    s1 = _state(server)
+    assert s1["params"]["mu"] == 600.0 and s1["params"]["E"] == 1.5
+    assert _wait(lambda: _state(server)["t"] > s1["t"], 10)
+
+
+def test_steering_stationary_to_spinning(server):
+    # μ̄ = 600 is below μ̄_cri1: the perturbation decays (stationary); μ̄ = 2000 spins (module docstring)
+    assert _wait(lambda: _state(server)["metrics"].get("regime") == "stationary", 25), _state(server)
+    t_change = _state(server)["t"]
+    status, body = _post(server.url + "control", {"action": "set", "values": {"mu": "2000"}})
+    assert status == 200 and body["settings"]["params"]["mu"] == 2000.0
+    assert _wait(lambda: _state(server)["metrics"].get("regime") == "spinning", 25), _state(server)
+    s = _state(server)
+    assert s["t"] > t_change and abs(s["metrics"]["omega_mean"]) > 0.3  # N = 31: |Ω| ≈ 0.40
+
+
+def test_pause_reset_perturb(server):
+    _post(server.url + "control", {"action": "pause"})
+    time.sleep(0.3)
+    t1 = _state(server)["t"]
+    time.sleep(0.3)
+    s = _state(server)
+    assert s["paused"] and s["t"] == t1
+    _post(server.url + "control", {"action": "reset"})
+    assert _wait(lambda: _state(server)["t"] == 0.0, 5)
+    _post(server.url + "control", {"action": "perturb"})
+    _post(server.url + "control", {"action": "resume"})
+    assert _wait(lambda: _state(server)["t"] > 0.0 and not _state(server)["paused"], 5)
+
+
+def test_export_round_trips_through_run_and_load_toml(server, tmp_path):
+    _post(server.url + "control", {"action": "set", "values": {"mu": "1234.5", "E": 1.7}})
+    assert _wait(lambda: _state(server)["params"]["mu"] == 1234.5, 5)
+    body = json.loads(_get(server.url + "export")[2])
+    want_p, want_n = Params(E=1.7, mu=1234.5, alpha=0.3), SMALL
+    assert _params_of_command(body["command"]) == (want_p, want_n)
+    status, ctype, toml_bytes = _get(server.url + "export.toml")
+    assert toml_bytes.decode() == body["toml"]
+    path = tmp_path / "explore.toml"
+    path.write_bytes(toml_bytes)
+    assert load_toml(path) == (want_p, want_n)
+
+
+def test_export_puts_samples_on_the_time_grid(tmp_path):
+    p = Params(E=1.2, mu=700.0, alpha=0.25, eps=0.02, filament=True)
+    n = Numerics(n=41, dt=0.03, t_end=90.0)  # save_every 0.05 is not a multiple of dt: 2 steps = 0.06
+    (tmp_path / "x.toml").write_text(to_toml(p, n))
+    p2, n2 = load_toml(tmp_path / "x.toml")
+    assert p2 == p and (n2.n, n2.dt, n2.save_every, n2.shape_every) == (41, 0.03, 0.06, 0.48)
+    assert n2.save_stride == n.save_stride and n2.shape_stride == n.shape_stride
+    assert _params_of_command(to_command(p, n)) == (p2, n2)
+
+
+def test_explorer_rejects_bad_settings_without_queueing():
+    ex = Explorer(Params(E=1.5, mu=600.0, alpha=0.3), SMALL)
+    with pytest.raises(ParameterError, match="alpha"):
+        ex.set({"alpha": 0})
+    with pytest.raises(ParameterError, match="n"):
+        ex.set({"n": "3"})
+    assert ex._commands.empty()
+    with pytest.raises(ParameterError, match="speed"):
+        Explorer(speed=-1)
+
+
+def test_cli_explore_errors_are_one_line(tmp_path):
+    runner = CliRunner()
+    r = runner.invoke(main, ["explore", "--help"])
+    assert r.exit_code == 0 and "--port" in r.output and "--open" in r.output
+    r = runner.invoke(main, ["explore", "--mu", "-5", "--port", "0"])
+    assert r.exit_code == 2 and "mu (elasto-electro-viscous number) must be > 0" in r.output
+    assert "Traceback" not in r.output
+    srv = make_server(Explorer(Params(E=1.5, mu=600.0, alpha=0.3), SMALL), port=0)
+    try:
+        port = srv.server_address[1]
+        r = runner.invoke(main, ["explore", "--port", str(port), "--n", "21"])
+        assert r.exit_code == 2 and f"--port {port} is in use" in r.output
+    finally:
+        srv.close()
+
+
+# ---- the page in a real browser ----------------------------------------------------------------------------
+
+def _chromium() -> str | None:
+    for name in ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return "/usr/bin/chromium" if Path("/usr/bin/chromium").exists() else None
+
+
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--no-first-run", "--disable-component-update", "--disable-sync"]
+
+#: JavaScript: how many pixels of the view canvas have the filament's colour (#e65100)
+_FILAMENT_PIXELS = """() => {
+  const c = document.getElementById("view"), d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+  let n = 0;
+  for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 40 && d[i + 1] < 130 && d[i + 2] < 60) n++;
+  return n;
+}"""
+
+
+@pytest.fixture()
+def app():
+    """``elastoquincke explore`` in a subprocess on a free port; yields (its URL, the process, the
+    Playwright sync API, the Chromium binary) — or skips, before starting anything, with the reason."""
+    sync_api = pytest.importorskip(
+        "playwright.sync_api", reason="Playwright is not installed (pip install -e '.[browser]')")
+    chromium = _chromium()
+    if chromium is None:
+        pytest.skip("no Chromium binary found (apt-get install chromium); the test never downloads one")
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "elastoquincke", "explore", "--port", "0", "--mu", "600", "--n", "31",
+         "--speed", "1000"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    )
+    try:
+        line = proc.stdout.readline()
+        m = re.search(r"serving on (http://\S+)", line)
+        assert m, f"no address printed: {line!r} {proc.stderr.read() if proc.poll() is not None else ''}"
+        yield m.group(1), proc, sync_api, chromium
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+def test_explorer_in_headless_chromium(app):
+    url, proc, sync_api, chromium = app
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page()
+            page.goto(url)
+            # frames arrive and the filament is drawn
+            page.wait_for_function("() => window.explore.frames() > 5", timeout=15000)
+            assert page.evaluate(_FILAMENT_PIXELS) > 100
+            assert page.input_value("#mu") == "600"
+            # μ̄ 600 → 2000: stationary, then spinning
+            page.wait_for_function("() => document.getElementById('regime').textContent === 'stationary'",
+                                   timeout=20000)
+            page.fill("#mu", "2000")
+            page.press("#mu", "Enter")
+            page.wait_for_function("() => document.getElementById('regime').textContent === 'spinning'",
+                                   timeout=20000)
+            assert page.evaluate("() => window.explore.last().params.mu") == 2000.0
+            # the exported command and TOML reproduce the parameters
+            page.click("#export")
+            page.wait_for_function("() => document.getElementById('command').textContent.length > 0")
+            command = page.text_content("#command")
+            assert _params_of_command(command) == (Params(E=1.5, mu=2000.0, alpha=0.3), SMALL)
+            assert "mu = 2000.0" in page.text_content("#toml")
+            # bad input: a clear message in the page, and the server keeps running
+            page.fill("#mu", "-5")
+            page.press("#mu", "Enter")
+            page.wait_for_function("() => document.getElementById('message').textContent.includes('must be > 0')")
+            assert page.text_content("#message") == "mu (elasto-electro-viscous number) must be > 0, got -5"
+            page.fill("#alpha", "abc")
+            page.press("#alpha", "Enter")
+            page.wait_for_function("() => document.getElementById('message').textContent.includes('real number')")
+            n = page.evaluate("() => window.explore.frames()")
+            page.wait_for_function(f"() => window.explore.frames() > {n + 5}", timeout=10000)
+            assert proc.poll() is None
+            assert page.evaluate("() => window.explore.last().params") == {"E": 1.5, "mu": 2000.0, "alpha": 0.3}
+        finally:
+            browser.close()
