@@ -24,6 +24,7 @@ nav:
       - Theory: theory.md
       - Minimal model: minimal.md
       - Exact stability: stability.md
+      - Hydrodynamic interactions: hydrodynamics.md
       - Sweeps: sweeps.md
       - Figures: figures.md
       - Architecture: architecture.md
@@ -36,6 +37,7 @@ nav:
       - Minimal model: gallery/minimal_model.md
       - Design calculator: gallery/design_units.md
       - Dask sweep: gallery/dask_sweep.md
+      - 3D motion: gallery/three_d_motion.md
   - API reference:
       - api/index.md
       - params: api/params.md
@@ -66,6 +68,7 @@ extra_javascript:
 
 hooks:
   - docs/hooks/roles.py
+  - docs/hooks/nav.py   # a new docs/*.md page joins "User guide" even if not listed above
 
 plugins:
   - search
@@ -77,7 +80,7 @@ plugins:
           options:
             docstring_style: numpy
             show_source: false
-            show_root_heading: true
+            show_root_heading: false   # the page title names the module
             show_root_full_path: true
             members_order: source
             filters: ["!^_"]

@@ -27,7 +27,14 @@ PyElastica model (dimensionless: length L, bending stiffness EI = 1, time τ_s, 
   frequency of one element: 80 % of the two explicit limits (measured: n_elem = 80 is stable at
   dt = 2.8e-4 and blows up at 3.1e-4; n_elem = 40 stable at 4.5e-4, blows up at 5e-4).
 
-Run: ``python benchmarks/peer_pyelastica.py`` (about 1–2 minutes; ``--more`` adds finer settings).
+Timing: in-process, the stepping loop only (elastoquincke: ``Result.wall_time`` of
+:func:`~elastoquincke.numerics.prescribed.run_prescribed`, its compiled ``FastPrescribedStepper``;
+PyElastica: the loop of ``stepper.step`` calls and the F_z samples), after one untimed warm-up of each
+code (numba kernels loaded from the on-disk cache or compiled; the seconds are printed); the median of
+``--repeat`` runs (default 3) of each setting.
+
+Run: ``python benchmarks/peer_pyelastica.py`` (about 3–5 minutes with 3 repeats; ``--more`` adds finer
+settings, ``--numpy`` also times elastoquincke's NumPy stepper at N = 21).
 PyElastica is a benchmark-only dependency (``pip install -e .[bench]``); without it the script says so
 and exits 0.
 """
@@ -57,16 +64,40 @@ def amplitude_error(t, F) -> tuple[float, float]:
     return abs(C) / abs(pred) - 1.0, math.degrees(np.angle(C / pred))
 
 
-def run_elastoquincke(n: int, dt: float) -> dict:
+def warm_up_elastoquincke() -> float:
+    """Load (or compile) the numba kernels and the prescribed step once, untimed in the table; the
+    seconds it took, which the run with a warm on-disk cache spends once per process."""
+    w0 = time.perf_counter()
+    run_prescribed(CASE.delta, CASE.amplitude, CASE.sigma_i, CASE.mu, n=11, dt=5e-3, t_end=0.05,
+                   eps=CASE.eps)
+    return time.perf_counter() - w0
+
+
+def run_elastoquincke(n: int, dt: float, backend: str | None = None) -> dict:
+    """One run; wall time of the stepping loop (``Result.wall_time``) and CPU time of the call."""
     c0 = time.process_time()
-    ds = run_prescribed(CASE.delta, CASE.amplitude, CASE.sigma_i, CASE.mu, n=n, dt=dt, t_end=T_END,
-                        eps=CASE.eps, save_every=SAMPLE)
+    res = run_prescribed(CASE.delta, CASE.amplitude, CASE.sigma_i, CASE.mu, n=n, dt=dt, t_end=T_END,
+                         eps=CASE.eps, save_every=SAMPLE, backend=backend)
     cpu = time.process_time() - c0
-    if ds.attrs["status"] != "completed":
-        raise RuntimeError(ds.attrs["message"])
+    if res.status != "completed":
+        raise RuntimeError(res.message)
+    ds = res.dataset
     err, ph = amplitude_error(ds["t"].values, ds["F_z"].values)
-    return {"code": "elastoquincke", "settings": f"N={n}, dt={dt:g}", "amp_err_%": 100 * err,
-            "phase_err_deg": ph, "wall_s": float(ds.attrs["wall_time_s"]), "cpu_s": cpu}
+    label = "elastoquincke" + (f" ({backend})" if backend else "")
+    return {"code": label, "settings": f"N={n}, dt={dt:g}", "amp_err_%": 100 * err,
+            "phase_err_deg": ph, "wall_s": float(res.wall_time), "cpu_s": cpu,
+            "steps": int(round(T_END / dt))}
+
+
+def median_of(runs: list[dict]) -> dict:
+    """The first run's row with wall and CPU time replaced by the medians over ``runs`` (the errors
+    are the same in every repeat: both codes are deterministic)."""
+    row = dict(runs[0])
+    for k in ("wall_s", "cpu_s"):
+        row[k] = float(np.median([r[k] for r in runs]))
+    row["wall_range"] = f"{min(r['wall_s'] for r in runs):.2f}-{max(r['wall_s'] for r in runs):.2f}"
+    row["repeats"] = len(runs)
+    return row
 
 
 def run_pyelastica(n_elem: int, dt: float | None = None, *, tau_m: float = 0.05, radius: float = 0.02,
@@ -161,32 +192,53 @@ def run_pyelastica(n_elem: int, dt: float | None = None, *, tau_m: float = 0.05,
     err, ph = amplitude_error(np.array(ts), np.array(Fs))
     return {"code": "PyElastica", "settings": f"n_elem={n_elem}, dt={dt:.3g}, tau_m={tau_m:g}, r={radius:g}",
             "amp_err_%": 100 * err, "phase_err_deg": ph, "wall_s": wall, "cpu_s": cpu,
-            "max_stretch": float(np.max(np.abs(rod.dilatation - 1.0)))}
+            "max_stretch": float(np.max(np.abs(rod.dilatation - 1.0))), "steps": n_steps}
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--more", action="store_true", help="also run finer settings (several minutes)")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="runs of each setting; the table gives the median wall and CPU time (default 3)")
+    ap.add_argument("--numpy", action="store_true",
+                    help="also time elastoquincke's NumPy/SciPy stepper (backend='numpy') at N = 21")
     args = ap.parse_args()
+    if args.repeat < 1:
+        ap.error(f"--repeat must be >= 1, got {args.repeat}")
     try:
         import elastica  # noqa: F401
     except ImportError:
         print("pyelastica is not installed: this benchmark is skipped "
               "(install the benchmark extra: pip install -e '.[bench]')")
         return
+    from elastoquincke.numerics.fast import compile_time
+
     print(f"Table 1 case 1: Theta={CASE.amplitude:g}, delta={CASE.delta:g}, sigma_i={CASE.sigma_i:g}, "
           f"mu={CASE.mu:g}, L={CASE.L:.3f}; t_end = 3 periods = {T_END:.2f}, fit over the last period")
-    print(f"target: |F_z| amplitude within {100 * TARGET:g} % of eq. force-torque-full\n")
+    print(f"target: |F_z| amplitude within {100 * TARGET:g} % of eq. force-torque-full; "
+          f"in-process times, median of {args.repeat} runs of each setting\n")
+    warm = warm_up_elastoquincke()
+    print(f"elastoquincke kernels ready in {warm:.2f} s in this process (load_kernels: "
+          f"{compile_time() or float('nan'):.2f} s; from numba's on-disk cache when it is warm, "
+          "else a compilation), not in the table")
+    w0 = time.perf_counter()
+    run_pyelastica(10, t_end=0.05)  # numba compilation, not timed
+    print(f"PyElastica warm-up (its numba compilation) {time.perf_counter() - w0:.2f} s, not in the table\n")
     rows = []
     ours = [(16, 5e-3), (21, 5e-3), (51, 5e-3)] + ([(101, 5e-3)] if args.more else [])
     for n, dt in ours:
-        rows.append(run_elastoquincke(n, dt))
-    run_pyelastica(10, t_end=0.05)  # numba compilation, not timed
+        rows.append(median_of([run_elastoquincke(n, dt) for _ in range(args.repeat)]))
+    if args.numpy:
+        rows.append(median_of([run_elastoquincke(21, 5e-3, "numpy") for _ in range(args.repeat)]))
     theirs = [40, 80] + ([160] if args.more else [])
     for ne in theirs:
-        rows.append(run_pyelastica(ne))
-    cols = ["code", "settings", "amp_err_%", "phase_err_deg", "wall_s", "cpu_s"]
-    fmt = {"amp_err_%": "{:+.3f}", "phase_err_deg": "{:+.3f}", "wall_s": "{:.1f}", "cpu_s": "{:.1f}"}
+        rows.append(median_of([run_pyelastica(ne) for _ in range(args.repeat)]))
+    cols = ["code", "settings", "steps", "amp_err_%", "phase_err_deg", "wall_s", "wall_range", "cpu_s",
+            "us_per_step"]
+    for r in rows:
+        r["us_per_step"] = 1e6 * r["wall_s"] / r["steps"]
+    fmt = {"amp_err_%": "{:+.3f}", "phase_err_deg": "{:+.3f}", "wall_s": "{:.3f}", "cpu_s": "{:.3f}",
+           "us_per_step": "{:.1f}"}
     cells = [[fmt.get(c, "{}").format(r[c]) for c in cols] + ["yes" if abs(r["amp_err_%"]) <= 100 * TARGET
                                                               else "no"] for r in rows]
     head = cols + ["meets target"]
@@ -202,8 +254,8 @@ def main() -> None:
     a, b = cheapest("elastoquincke"), cheapest("PyElastica")
     if a and b:
         print(f"\nwall-time ratio PyElastica / elastoquincke at the {100 * TARGET:g} % target: "
-              f"{b['wall_s'] / a['wall_s']:.2f} ({b['settings']}: {b['wall_s']:.1f} s vs "
-              f"{a['settings']}: {a['wall_s']:.1f} s); CPU-time ratio {b['cpu_s'] / a['cpu_s']:.2f}")
+              f"{b['wall_s'] / a['wall_s']:.1f} ({b['settings']}: {b['wall_s']:.2f} s vs "
+              f"{a['settings']}: {a['wall_s']:.3f} s); CPU-time ratio {b['cpu_s'] / a['cpu_s']:.1f}")
     else:
         print("\nno wall-time ratio: a code did not reach the target at the settings run")
 

@@ -15,8 +15,13 @@ counts other jobs' time slices) and the minimum, which is what the code costs wh
 interpreter with an empty numba cache (cold) and again with the cache filled (warm), measured
 around the first use of each kernel set.
 
+The second table: the compiled paper and bdf2 steppers driven step by step from Python
+(``state = stepper.step(state)``: one kernel call and one ``State`` object per step) against
+``stepper.advance(state, k)`` (k = 10 steps, one saved sample at the default Δt and ``save_every``,
+in one compiled call; the same numbers bit for bit), CPU µs per step.
+
 Run: ``python benchmarks/step_cost.py`` (about a minute; ``taskset -c 1`` pins it to one core).
-Options: ``--n 101 201``, ``--blocks 7``, ``--json``.
+Options: ``--n 101 201``, ``--blocks 7``, ``--json``, ``--advance-only`` (the second table alone).
 """
 
 from __future__ import annotations
@@ -118,6 +123,38 @@ def measure(n: int, blocks: int) -> dict[str, float]:
     return out
 
 
+def measure_advance(n: int, blocks: int, k: int = 10) -> dict[str, float]:
+    """CPU µs per step: ``step`` in a Python loop against ``advance(state, k)`` (compiled loop)."""
+    out = {"n": n, "k": k}
+    for cls in (fast.FastPaperStepper, BDF2Stepper):
+        s, st = _prepared(cls, n)
+        name = "paper" if cls is fast.FastPaperStepper else "bdf2"
+        steps = 2000 if name == "paper" else 1000
+        loop, adv = [], []
+        for _ in range(blocks):
+            loop.append(_block(s, st, steps))
+            t0 = time.process_time()
+            x = st
+            for _ in range(steps // k):
+                x, _done = s.advance(x, k)
+            adv.append((time.process_time() - t0) / (steps // k * k))
+        for key, v in ((name + "_step", loop), (name + "_advance", adv)):
+            out[key + "_us"] = 1e6 * float(np.median(v))
+            out[key + "_min_us"] = 1e6 * float(np.min(v))
+    return out
+
+
+def print_advance(rows: list[dict]) -> None:
+    print(f"# compiled steppers, CPU µs/step: step() in a Python loop vs advance(state, {rows[0]['k']}) "
+          "(one compiled call per saved sample), median (min)")
+    print("| N | paper step() | paper advance | bdf2 step() | bdf2 advance |")
+    print("|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['n']} | " + " | ".join(
+            f"{r[k + '_us']:.1f} ({r[k + '_min_us']:.1f})"
+            for k in ("paper_step", "paper_advance", "bdf2_step", "bdf2_advance")) + " |")
+
+
 def machine_load() -> str:
     try:
         la = os.getloadavg()
@@ -132,16 +169,23 @@ def main(argv=None) -> None:
     ap.add_argument("--blocks", type=int, default=7)
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time measurement")
+    ap.add_argument("--advance-only", action="store_true", help="only the step() vs advance() table")
     args = ap.parse_args(argv)
     if fast.load_kernels() is None:
         print("numba kernels unavailable: nothing to compare")
         return
+    if args.advance_only:
+        print(f"# {machine_load()}")
+        print_advance([measure_advance(n, args.blocks) for n in args.n])
+        return
     load_before = machine_load()
     comp = None if args.no_compile else compile_times()
     rows = [measure(n, args.blocks) for n in args.n]
+    adv_rows = [measure_advance(n, args.blocks) for n in args.n]
     load_after = machine_load()
     if args.json:
-        print(json.dumps({"rows": rows, "compile_s": comp, "load": [load_before, load_after]}))
+        print(json.dumps({"rows": rows, "advance": adv_rows, "compile_s": comp,
+                          "load": [load_before, load_after]}))
         return
     print(f"# step cost, Ē=1.5 μ̄=635 α=0.3 Δt={DT:g}; CPU µs/step, median (min) of {args.blocks} blocks")
     print(f"# {load_before} (before), {load_after} (after)")
@@ -160,6 +204,7 @@ def main(argv=None) -> None:
             c = np.array([r[key + "_us"] for r in rows])
             slope = np.polyfit(np.log(ns), np.log(c), 1)[0]
             print(f"# {key}: cost ∝ N^{slope:.2f} over N = {int(ns[0])}..{int(ns[-1])}")
+    print_advance(adv_rows)
     if comp is not None:
         print("# first use of the kernels in a fresh process (s): "
               f"cold cache: paper {comp['cold']['paper']:.1f}, bdf2 {comp['cold']['bdf2']:.1f}; "

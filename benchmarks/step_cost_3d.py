@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from elastoquincke.numerics.fast import FastPaperStepper
-from elastoquincke.numerics.three_d import make_stepper_3d
+from elastoquincke.numerics.three_d_fast import make_stepper_3d
 from elastoquincke.params import Numerics, Params
 
 PARAMS = Params(E=1.5, mu=635.0, alpha=0.3)

@@ -17,7 +17,15 @@ first-order Richardson extrapolation of the paper's scheme at Δt = 1.25e-3 and 
 
 Schemes: ``paper`` (Appendix A: backward Euler, lagged tension; stable only for β_p·Δt ≲ 0.5, i.e.
 Δt ≲ 5e-3), ``paper+R`` (two paper runs at Δt and Δt/2 combined by Richardson extrapolation, cost of
-both), ``bdf2`` (second order, tension and penalty implicit).
+both), ``bdf2`` (second order, tension and penalty implicit), ``bdf2-adaptive`` (the same with error
+estimate and step-size control; its rows are labelled by rtol, first step 5e-3, samples every
+SAMPLE, which is also its largest step).
+
+``--limit-cycle``: the μ̄ = 825 limit cycle instead (t_end = 500, default ``save_every``): Ω's
+amplitude and period from :func:`elastoquincke.analysis.summarize`, against the Richardson extrapolation
+(second order) of bdf2 at Δt = 0.01 and 5e-3 computed in the same invocation (also printed).
+After each table: per error target, the cheapest run of each scheme that meets it and which scheme
+is cheapest there.
 
 Run: ``python benchmarks/work_precision.py`` (5–10 minutes on one core; ``--quick`` about 1 minute)
 — prints the table, writes ``work_precision.png`` (``--png PATH``).
@@ -57,8 +65,15 @@ REFERENCE_CHECK = {"growth_rate": 0.00469567, "period": 18.71875}
 
 PAPER_DTS = (5e-3, 2.5e-3, 1.25e-3, 6.25e-4)
 BDF2_DTS = (0.16, 0.08, 0.04, 0.02, 0.01)
-QUICK = {"paper": (5e-3, 2.5e-3), "bdf2": (0.08, 0.04, 0.02)}
+ADAPTIVE_RTOLS = (3e-6, 1e-6, 5e-7, 2e-7)
+QUICK = {"paper": (5e-3, 2.5e-3), "bdf2": (0.08, 0.04, 0.02), "bdf2-adaptive": (3e-6, 1e-6)}
 TARGET = 0.01
+#: error targets of the "where is each scheme cheapest" table (relative)
+TARGETS = (0.01, 0.005, 0.002, 0.001)
+#: the μ̄ = 825 limit cycle (``--limit-cycle``)
+LC_PARAMS = Params(E=1.5, mu=825.0, alpha=0.3)
+LC_T_END = 500.0
+LC_BDF2_DTS = (0.04, 0.025, 0.02, 0.01, 0.005)
 
 
 def _peaks(t: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -89,7 +104,30 @@ def measure(t: np.ndarray, omega: np.ndarray) -> dict[str, float]:
     return {"growth_rate": float(rate), "period": float(2.0 * half), "n_peaks": int(tp.size)}
 
 
+def run_adaptive(rtol: float, dt: float = 5e-3) -> dict:
+    """``bdf2-adaptive`` at ``rtol``: one stepper call per sample (every SAMPLE)."""
+    nm = Numerics(n=N, dt=dt, t_end=T_END, eps_P=EPS_P, scheme="bdf2-adaptive", rtol=rtol,
+                  save_every=SAMPLE)
+    s = make_stepper(PARAMS, nm)
+    st = s.initial_state()
+    m = nm.n_steps // nm.save_stride
+    om = np.empty(m + 1)
+    om[0] = st.omega
+    c0, w0 = time.process_time(), time.perf_counter()
+    for i in range(1, m + 1):
+        st = s.step(st)
+        om[i] = st.omega
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    acc, rej = s.step_counts(st)
+    res = {"scheme": "bdf2-adaptive", "dt": rtol, "steps": acc + rej, "rejected": rej, "cpu_s": cpu,
+           "wall_s": wall, "finite": bool(np.all(np.isfinite(om)))}
+    res.update(measure(np.arange(om.size) * (nm.save_stride * dt), om))
+    return res
+
+
 def run(scheme: str, dt: float) -> dict:
+    if scheme == "bdf2-adaptive":
+        return run_adaptive(dt)
     nm = Numerics(n=N, dt=dt, t_end=T_END, eps_P=EPS_P, scheme=scheme)
     s = make_stepper(PARAMS, nm)
     st = s.initial_state()
@@ -140,18 +178,23 @@ def main(argv=None) -> None:
     ap.add_argument("--reference", action="store_true", help="recompute the reference values and exit")
     ap.add_argument("--png", default="work_precision.png", help="figure file (default: %(default)s)")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--limit-cycle", action="store_true",
+                    help="the μ̄ = 825 limit cycle (amplitude, period) instead of the μ̄ = 635 growth")
     args = ap.parse_args(argv)
     if args.reference:
         reference()
         return
-    dts = QUICK if args.quick else {"paper": PAPER_DTS, "bdf2": BDF2_DTS}
+    if args.limit_cycle:
+        limit_cycle(args.quick, args.json)
+        return
+    dts = QUICK if args.quick else {"paper": PAPER_DTS, "bdf2": BDF2_DTS, "bdf2-adaptive": ADAPTIVE_RTOLS}
     la0 = os.getloadavg()
-    runs = {sch: [run(sch, dt) for dt in dts[sch]] for sch in ("paper", "bdf2")}
+    runs = {sch: [run(sch, dt) for dt in dts[sch]] for sch in ("paper", "bdf2", "bdf2-adaptive")}
     pr = runs["paper"]
     runs["paper+R"] = [richardson(pr[i], pr[i + 1], 1) for i in range(len(pr) - 1)]
     la1 = os.getloadavg()
     rows = []
-    for sch in ("paper", "paper+R", "bdf2"):
+    for sch in ("paper", "paper+R", "bdf2", "bdf2-adaptive"):
         for r in runs[sch]:
             r.update({f"err_{k}": v for k, v in errors(r, REFERENCE).items()})
             rows.append(r)
@@ -162,7 +205,7 @@ def main(argv=None) -> None:
           "(Richardson in Δt; module docstring)")
     print(f"# load average {la0[0]:.2f} before, {la1[0]:.2f} after, on {os.cpu_count()} cores; "
           "times are CPU time of this process (wall in parentheses)")
-    print("| scheme | Δt | steps | CPU s (wall) | σ_r | σ_r error | period | period error |")
+    print("| scheme | Δt (adaptive: rtol) | steps | CPU s (wall) | σ_r | σ_r error | period | period error |")
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scheme']} | {r['dt']:g} | {r['steps']} | {r['cpu_s']:.1f} ({r['wall_s']:.1f}) | "
@@ -179,8 +222,81 @@ def main(argv=None) -> None:
         print(f"# 1 % on σ_r: bdf2 at Δt = {best['dt']:g} ({best['cpu_s']:.1f} s CPU); paper needs "
               f"Δt ≈ {paper_dt:.2g} (≈ {paper_cost:.0f} s CPU, extrapolated): "
               f"{paper_cost / best['cpu_s']:.0f}× more CPU time")
+    cheapest_table(runs, ("growth_rate", "period"))
     _plot(runs, Path(args.png))
     print(f"# figure: {args.png}")
+
+
+def cheapest_table(runs: dict, keys: tuple[str, ...]) -> None:
+    """Per error target on each quantity: the cheapest run of each scheme that meets it (all the
+    keys at once), and the cheapest scheme."""
+    print(f"# cheapest run meeting the target on {' and '.join(keys)} (CPU s; Δt or rtol):")
+    print("| target | " + " | ".join(runs) + " | cheapest |")
+    print("|---" * (len(runs) + 2) + "|")
+    for tgt in TARGETS:
+        cells, best = [], None
+        for sch, rs in runs.items():
+            ok = [r for r in rs if all(r.get("err_" + k, math.inf) <= tgt for k in keys)]
+            if not ok:
+                cells.append("—")
+                continue
+            r = min(ok, key=lambda r: r["cpu_s"])
+            cells.append(f"{r['cpu_s']:.2f} ({r['dt']:g})")
+            if best is None or r["cpu_s"] < best[1]:
+                best = (sch, r["cpu_s"])
+        print(f"| {100 * tgt:g} % | " + " | ".join(cells) + f" | {best[0] if best else '—'} |")
+
+
+def run_limit_cycle(scheme: str, x: float) -> dict:
+    """The μ̄ = 825 run (in memory, default sampling) and its amplitude and period."""
+    from elastoquincke import simulate
+    from elastoquincke.analysis import summarize
+
+    if scheme == "bdf2-adaptive":
+        nm = Numerics(n=N, t_end=LC_T_END, scheme=scheme, rtol=x)
+    else:
+        nm = Numerics(n=N, dt=x, t_end=LC_T_END, scheme=scheme)
+    make_stepper(LC_PARAMS, nm.replace(t_end=1.0))  # compile (or load the cache) outside the timing
+    c0, w0 = time.process_time(), time.perf_counter()
+    res = simulate(LC_PARAMS, nm)
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    sm = summarize(res.dataset)
+    out = {"scheme": scheme, "dt": x, "cpu_s": cpu, "wall_s": wall, "regime": sm["regime"],
+           "amplitude": float(sm["omega_amplitude"]), "period": float(sm["period"])}
+    if scheme == "bdf2-adaptive":
+        n = nm.n
+        out["steps"] = int(res.state.history[4 * n + 13] + res.state.history[4 * n + 14])
+    else:
+        out["steps"] = nm.n_steps
+    return out
+
+
+def limit_cycle(quick: bool, as_json: bool) -> None:
+    la0 = os.getloadavg()
+    ref_runs = [run_limit_cycle("bdf2", dt) for dt in (0.01, 0.005)]
+    ref = {k: (4.0 * ref_runs[1][k] - ref_runs[0][k]) / 3.0 for k in ("amplitude", "period")}
+    runs = {"bdf2": [r for r in ref_runs]}
+    runs["bdf2"] += [run_limit_cycle("bdf2", dt) for dt in LC_BDF2_DTS if dt not in (0.01, 0.005)
+                     and not (quick and dt < 0.02)]
+    runs["bdf2-adaptive"] = [run_limit_cycle("bdf2-adaptive", rt)
+                             for rt in (QUICK["bdf2-adaptive"] if quick else ADAPTIVE_RTOLS)]
+    la1 = os.getloadavg()
+    print(f"# limit cycle, Ē=1.5 μ̄=825 α=0.3 N={N}, t_end={LC_T_END:g}; reference (bdf2 Richardson "
+          f"0.01/0.005): amplitude {ref['amplitude']:.7f}, period {ref['period']:.5f}")
+    print(f"# load average {la0[0]:.2f} before, {la1[0]:.2f} after; CPU time of this process")
+    print("| scheme | Δt (adaptive: rtol) | steps | CPU s (wall) | regime | amplitude | error | period "
+          "| error |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for sch, rs in runs.items():
+        for r in rs:
+            for k in ("amplitude", "period"):
+                r["err_" + k] = abs(r[k] / ref[k] - 1.0)
+            print(f"| {sch} | {r['dt']:g} | {r['steps']} | {r['cpu_s']:.1f} ({r['wall_s']:.1f}) | "
+                  f"{r['regime']} | {r['amplitude']:.6f} | {100 * r['err_amplitude']:.3f} % | "
+                  f"{r['period']:.4f} | {100 * r['err_period']:.3f} % |")
+    if as_json:
+        print(json.dumps(runs))
+    cheapest_table(runs, ("amplitude", "period"))
 
 
 def _plot(runs: dict, path: Path) -> None:
@@ -190,7 +306,8 @@ def _plot(runs: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    style = {"paper": ("o-", "C0"), "paper+R": ("s--", "C2"), "bdf2": ("^-", "C3")}
+    style = {"paper": ("o-", "C0"), "paper+R": ("s--", "C2"), "bdf2": ("^-", "C3"),
+             "bdf2-adaptive": ("D-", "C1")}
     for ax, key, label in ((axes[0], "growth_rate", "growth rate σ_r"), (axes[1], "period", "period")):
         for sch, rs in runs.items():
             x = [r["cpu_s"] for r in rs]

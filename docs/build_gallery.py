@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import ast
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -70,10 +69,12 @@ def _check_nav(names: list[str]) -> list[str]:
     return [n for n in names if f"gallery/{n}.md" not in nav]
 
 
-def run_example(path: Path, timeout: float) -> tuple[bool, str, list[str], float, str]:
-    """Run one example; (ok, stdout, figure file names, wall seconds, stderr)."""
+def run_example(path: Path, timeout: float,
+                out_dir: Path = GALLERY) -> tuple[bool, str, list[str], float, str]:
+    """Run one example, its figures saved to ``out_dir/<name>_<k>.png``; (ok, stdout, figure file
+    names, wall seconds, stderr)."""
     name = path.stem
-    for old in GALLERY.glob(f"{name}_*.png"):
+    for old in out_dir.glob(f"{name}_*.png"):
         old.unlink()
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONUNBUFFERED="1")
     env.setdefault("OMP_NUM_THREADS", "1")
@@ -81,7 +82,7 @@ def run_example(path: Path, timeout: float) -> tuple[bool, str, list[str], float
     with tempfile.TemporaryDirectory(prefix=f"gallery-{name}-") as work:
         try:
             proc = subprocess.run(
-                [sys.executable, "-c", _RUNNER, str(path), str(GALLERY / name)],
+                [sys.executable, "-c", _RUNNER, str(path), str(out_dir / name)],
                 cwd=work, env=env, capture_output=True, text=True, timeout=timeout,
             )
         except subprocess.TimeoutExpired as exc:
@@ -111,12 +112,14 @@ def write_page(path: Path, stdout: str | None, figures: list[str], wall: float |
     (GALLERY / f"{name}.md").write_text("\n".join(p for p in parts if p), encoding="utf-8")
 
 
+def _nav_order(paths: list[Path]) -> list[Path]:
+    """The examples in the order of the site's navigation (mkdocs.yml)."""
+    nav = (ROOT / "mkdocs.yml").read_text(encoding="utf-8")
+    return sorted(paths, key=lambda p: nav.find(f"gallery/{p.stem}.md"))
+
+
 def write_index(paths: list[Path]) -> None:
-    rows = []
-    for p in paths:
-        title, description = _docstring(p)
-        first = re.split(r"(?<=\.)\s", description, maxsplit=1)[0] if description else ""
-        rows.append(f"* [{title}]({p.stem}.md) — {first}")
+    rows = [f"* [{_docstring(p)[0]}]({p.stem}.md) — `examples/{p.name}`" for p in paths]
     text = (
         "# Example gallery\n\n"
         "Short scripts in `examples/` of the repository, each run when this site is built "
@@ -126,12 +129,17 @@ def write_index(paths: list[Path]) -> None:
         "`elastoquincke.minimal`).\n\n"
         "!!! note \"Small on purpose\"\n"
         "    So that the whole gallery runs in about 2–3 minutes on 2 cores, the examples use a coarse "
-        "filament grid (N = 31–51 instead of the paper's 201), a time step of 10⁻² and short runs, "
+        "filament grid (N = 31–51 instead of the paper's 201), a time step of 10⁻² (2·10⁻³ in 3D) "
+        "and short runs, "
         "with a larger initial kick ε_P than the paper's to reach the long-time state sooner. The "
-        "regimes and the trends are those of the paper; the numbers differ from its figures by the "
-        "discretisation error of the coarse grid (a few per cent, see the Simulator page). "
-        "`elastoquincke figure N` makes the full versions.\n\n"
-        + "\n".join(rows) + "\n"
+        "regimes and the trends are those of the paper, the numbers are not: the coarse grid moves "
+        "them (at Ē = 1.5, α = 0.3, μ̄ = 2000 the spin rate is 0.40 at N = 31 and 0.49 at N = 51). "
+        "`elastoquincke figure N` makes the paper's figures at full resolution.\n\n"
+        + "\n".join(rows) + "\n\n"
+        "To add an example: a script in `examples/` that starts with a docstring (a title line, a blank "
+        "line, then what it shows and how coarse it is), uses only the public API, keeps its figures open "
+        "(`plt.show()` is a no-op here) and is listed under *Examples* in the `nav` of `mkdocs.yml`; a "
+        "script that starts processes (a sweep) needs the `if __name__ == \"__main__\":` guard.\n"
     )
     (GALLERY / "index.md").write_text(text, encoding="utf-8")
 
@@ -152,6 +160,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"build_gallery: add to the nav of mkdocs.yml: {', '.join(f'gallery/{m}.md' for m in missing)}",
               file=sys.stderr)
         return 1
+    paths = _nav_order(paths)
     GALLERY.mkdir(parents=True, exist_ok=True)
     write_index(paths)
     failed = []

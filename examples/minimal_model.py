@@ -20,7 +20,7 @@ fig, axes = plt.subplots(1, 3, figsize=(11, 3.2), sharey=True)
 for ax, factor in zip(axes, (0.8, 1.3, 6.0)):
     p = Params(E=E, mu=factor * mu_c, alpha=alpha)
     sigma = minimal_lsa.leading_growth_rate(p)
-    result = simulate_minimal(p, MinimalNumerics(t_end=400.0, eps_P=0.05))
+    result = simulate_minimal(p, MinimalNumerics(t_end=1000.0, eps_P=0.05))
     s = result.summary()
     print(f"mu = {p.mu:8.4g}: leading sigma = {sigma.real:+.3g}{sigma.imag:+.3g}i, "
           f"simulated regime {s['regime']!r}")

@@ -2,9 +2,11 @@
 
 Beyond the paper's leading-order LSA: `elastoquincke.stability` linearises the same discretised
 equations the simulator steps, so its eigenvalues are those of the simulation. Here, at Ē = 1.5,
-α = 0.3 and a coarse N = 31: the leading eigenvalue σ of the stationary state against μ̄ (its real
-part crosses zero with σ_i ≠ 0 at the Hopf point μ̄_cri1), the same from the LSA of eq. hsig, and
-the steady-spinning branch continued in μ̄ down to its fold (μ̄_cri2 is near that fold).
+α = 0.3 and a coarse N = 51 (the paper: 201): the leading eigenvalue σ of the stationary state
+against μ̄ (its real part crosses zero with σ_i ≠ 0 at the Hopf point μ̄_cri1), the same from the
+LSA of eq. hsig, and the steady-spinning branch continued in μ̄ down to its fold (μ̄_cri2 is near
+that fold). Continuation is where N matters most: at N = 31 the spectrum of the spinning state has
+spurious large eigenvalues, which N = 51 does not.
 """
 
 import matplotlib.pyplot as plt
@@ -13,7 +15,7 @@ import numpy as np
 from elastoquincke.stability import diagram, linear
 from elastoquincke.theory import dispersion
 
-E, alpha, n = 1.5, 0.3, 31
+E, alpha, n = 1.5, 0.3, 51
 mus = np.geomspace(300, 3000, 12)
 stationary = diagram.stationary_branch(E, alpha, mus, n)
 mu_c = linear.critical_mu(E, alpha, n)

@@ -38,6 +38,21 @@ FIG = ["figure", "3", "--fast", "--no-progress", "--out", "{tmp}/figs", "--cache
 REPRO = ["reproduce", "--fast", "--no-progress", "--out", "{tmp}/site", "--cache", "{tmp}/cache"]
 REPORT = ["stability-report", "critical", "--out", "{tmp}/report"]
 DESIGN = ["design"]
+# commands of other areas: only the options their own tests leave out (see test_every_command_is_covered)
+ANALYZE = ["analyze", "{tmp}/r.nc"]
+PLOT = ["plot", "{tmp}/r.nc", "--out", "{tmp}/r.png"]
+ANIMATE = ["animate", "{tmp}/r.nc", "--out", "{tmp}/r.gif", "--no-progress"]
+DEMO = ["demo", "--out", "{tmp}/demo", "--no-progress"]
+SWEEP = ["sweep", "--E", "1.5", "--mu", "600", "--alpha", "0.3", "--n", "21", "--t-end", "0.05",
+         "--out", "{tmp}/sw", "--no-progress"]
+THRESH = ["thresholds", "--E", "1.5", "--mu", "600,700", "--alpha", "0.3", "--n", "21", "--t-end", "0.05",
+          "--out", "{tmp}/th", "--no-progress"]
+M_RUN = ["minimal", "run", "--E", "1.5", "--alpha", "0.3", "--mu", "3000", "--t-end", "1",
+         "--out", "{tmp}/m.nc"]
+M_LSA = ["minimal", "lsa", "--E", "1.5", "--alpha", "0.3", "--mu", "3000"]
+M_CRIT = ["minimal", "critical", "--E", "1.5", "--alpha", "0.3"]
+M_DIAG = ["minimal", "diagram", "--E", "1.5", "--alpha", "0.3", "--fast", "--out", "{tmp}/d.png",
+          "--no-progress"]
 
 #: (valid command line, option or argument, bad values, extension for output paths)
 ROWS: list[tuple[list[str], str, list[str], str]] = [
@@ -95,15 +110,65 @@ ROWS: list[tuple[list[str], str, list[str], str]] = [
     (REPRO, "--workers", INT_POS, ""),
     (REPORT, "WHAT", ["bogus"], ""),
     (REPORT, "--out", OUT_DIR, ""),
+    (ANALYZE, "PATH", ["{tmp}/dir"], ""),
+    (PLOT, "PATH", ["{tmp}/dir"], ""),
+    (PLOT, "--out", IMAGE_FILE, "png"),
+    (ANIMATE, "PATH", ["{tmp}/dir"], ""),
+    (ANIMATE, "--out", OUT_FILE + ["{tmp}/x.png"], "gif"),
+    (ANIMATE, "--fps", ["nan", "-1", "1000", "abc"], ""),
+    (ANIMATE, "--max-frames", ["-1", "nan"], ""),
+    (DEMO, "--out", OUT_DIR, ""),
+    (SWEEP, "--E", ["nan", "-1", "1.5,abc"], ""),
+    (SWEEP, "--alpha", ["0", "nan"], ""),
+    (SWEEP, "--n", ["3", "nan", "21.5"], ""),
+    (SWEEP, "--save-every", ["0", "nan"], ""),
+    (SWEEP, "--scheme", ["bogus"], ""),
+    (SWEEP, "--stop", ["bogus"], ""),
+    (SWEEP, "--model", ["bogus"], ""),
+    (SWEEP, "--max-inextensibility-error", ["0", "nan"], ""),
+    (SWEEP, "--stream-min-steps", ["-1", "nan"], ""),
+    (SWEEP, "--scheduler-file", ["{tmp}/missing.json", "{tmp}/dir"], ""),
+    (SWEEP, "--config", ["{tmp}/missing.toml", "{tmp}/dir"], ""),
+    (THRESH, "--E", ["nan", "-1"], ""),
+    (THRESH, "--mu", VALUES_POS[:-1], ""),  # "" gives "axis mu has no values", without the option
+    (THRESH, "--alpha", ["0", "nan"], ""),
+    (THRESH, "--dt", POS, ""),
+    (THRESH, "--rounds", ["-1", "nan"], ""),
+    (THRESH, "--per-round", INT_POS, ""),
+    (THRESH, "--mu-tol", POS, ""),
+    (THRESH, "--fit-points", ["-1", "nan", "1.5"], ""),  # 0: use the runs that exist
+    (THRESH, "--workers", INT_POS, ""),
+    (THRESH, "--out", OUT_DIR, ""),
+    (M_RUN, "--E", NUM, ""),
+    (M_RUN, "--theta0", NUM, ""),
+    (M_RUN, "--eps-P", NUM, ""),
+    (M_RUN, "--save-every", POS, ""),
+    (M_RUN, "--initial", ["bogus"], ""),
+    *[(M_RUN, o, v, "") for o, v in PHYS],
+    (M_LSA, "--method", ["bogus"], ""),
+    (M_LSA, "--alpha", POS, ""),
+    *[(M_LSA, o, v, "") for o, v in PHYS],
+    (M_CRIT, "--alpha", POS, ""),
+    (M_CRIT, "--t-end", POS, ""),
+    (M_CRIT, "--initial", ["bogus"], ""),
+    (M_CRIT, "--S", ["abc", "nan", "0"], ""),
+    (M_DIAG, "--mu-cri2", POS, ""),
+    (M_DIAG, "--out", IMAGE_FILE, "png"),
 ]
 
-_POSITIONAL = {"figure": 1, "stability-report": 1}  # index of the argument after the command name
+# index of the positional argument a row replaces
+_POSITIONAL = {"figure": 1, "stability-report": 1, "analyze": 1, "plot": 1, "animate": 1}
+
+
+def _command_path(args: list[str]) -> str:
+    """``run`` or ``minimal run``: the words before the first option or argument value."""
+    return " ".join(args[:2]) if args[0] == "minimal" else args[0]
 
 
 def _cases():
     for base, opt, values, ext in ROWS:
         for v in values:
-            yield pytest.param(base, opt, v, ext, id=f"{base[0]} {opt}={v!r}")
+            yield pytest.param(base, opt, v, ext, id=f"{_command_path(base)} {opt}={v!r}")
 
 
 def _command_line(base: list[str], opt: str, value: str, tmp: str, ext: str) -> list[str]:
@@ -135,28 +200,51 @@ def test_bad_value_is_a_one_line_usage_error(base, opt, value, ext, tmp):
     if "{tmp}/ro" in value and os.geteuid() == 0:
         pytest.skip("running as root: every folder is writable")
     args = _command_line(base, opt, value, tmp, ext)
+    before = _files(tmp)
     r = CliRunner().invoke(main, args, prog_name="elastoquincke")
     out = r.output
     assert r.exit_code == 2, f"{args}: exit {r.exit_code}\n{out}\n{r.exception!r}"
     assert "Traceback" not in out
     errors = [ln for ln in out.splitlines() if ln.startswith("Error:")]
     assert len(errors) == 1, out
-    # the one error line names the option (or the argument)
-    assert f"'{opt}'" in errors[0] or opt in errors[0], errors[0]
+    # the one error line names the option (or the argument), or the parameter of that name when the
+    # value went through Params/Numerics ("E (field strength ...) must be ..., got -1")
+    param = opt.lstrip("-").replace("-", "_")
+    assert opt in errors[0] or any(f"Error: {param} {w}" in errors[0] for w in ("(", "must")), errors[0]
     # the hint points to the command's own help, not the top-level one
-    assert f"elastoquincke {args[0]} -h" in out or f"elastoquincke {args[0]} --help" in out, out
+    cmd = _command_path(args)
+    assert f"elastoquincke {cmd} -h" in out or f"elastoquincke {cmd} --help" in out, out
     # nothing was written where the bad value pointed
-    assert not os.path.exists(os.path.join(tmp, "b.nc"))
+    # nothing was written (an output folder made while parsing may stay, empty)
+    assert _files(tmp) == before, sorted(_files(tmp) - before)
 
 
-def test_table_covers_every_command_of_this_area():
-    from elastoquincke.cli import COMMANDS
+def _files(folder: str) -> set[str]:
+    return {os.path.join(d, f) for d, _, files in os.walk(folder) for f in files}
+
+
+#: Commands whose bad-input test lives beside their other tests (rows here add only what they leave out)
+ELSEWHERE = {
+    "run": "test_cli_run.py::test_bad_values_of_every_run_option",
+    "explore": "test_explore.py::test_explorer_rejects_bad_settings_without_queueing",
+}
+
+
+def test_every_command_is_covered():
+    """Every command (and every ``minimal`` subcommand) has bad-input rows here or a named test
+    elsewhere (issue 11: "a test that runs every CLI command with a set of bad values")."""
+    from elastoquincke.cli import COMMANDS, main
 
     covered = {base[0] for base, *_ in ROWS}
-    area = {"lsa", "critical", "rigid-rod", "design", "stability", "continue", "ehd-validate", "figure",
-            "reproduce", "stability-report"}
-    assert area <= covered
     assert covered <= set(COMMANDS)
+    assert covered | set(ELSEWHERE) == set(COMMANDS), set(COMMANDS) - covered - set(ELSEWHERE)
+    here = os.path.dirname(__file__)
+    for where in ELSEWHERE.values():
+        name, func = where.split("::")
+        with open(os.path.join(here, name), encoding="utf-8") as f:
+            assert f"def {func}(" in f.read(), where
+    minimal = main.get_command(None, "minimal")
+    assert {base[1] for base, *_ in ROWS if base[0] == "minimal"} == set(minimal.commands)
 
 
 def test_image_extensions_are_those_matplotlib_saves():

@@ -112,7 +112,8 @@ def test_bad_input_is_refused_and_the_server_keeps_running(server):
     assert status == 400 and body["ok"] is False
     assert body["error"] == "mu (elasto-electro-viscous number) must be > 0, got -5"
     status, body = _post(server.url + "control", {"action": "set", "values": {"E": "abc"}})
-    assert status == 400 and "E (field strength / Quincke threshold field) must be a real number" in body["error"]
+    assert status == 400
+    assert "E (field strength / Quincke threshold field) must be a real number" in body["error"]
     status, body = _post(server.url + "control", {"action": "set", "values": {"gamma": 1}})
     assert status == 400 and "unknown setting 'gamma'" in body["error"]
     status, body = _post(server.url + "control", {"action": "explode"})
@@ -136,6 +137,15 @@ def test_steering_stationary_to_spinning(server):
     assert _wait(lambda: _state(server)["metrics"].get("regime") == "spinning", 25), _state(server)
     s = _state(server)
     assert s["t"] > t_change and abs(s["metrics"]["omega_mean"]) > 0.3  # N = 31: |Ω| ≈ 0.40
+
+
+def test_two_quick_changes_both_hold(server):
+    server.explorer.pause()  # both commands wait in the queue: the second must not undo the first
+    server.explorer.set({"E": "1.6"})
+    server.explorer.set({"mu": 700})
+    server.explorer.resume()
+    assert _wait(lambda: _state(server)["params"]["mu"] == 700.0, 5)
+    assert _state(server)["params"]["E"] == 1.6
 
 
 def test_pause_reset_perturb(server):
@@ -173,6 +183,22 @@ def test_export_puts_samples_on_the_time_grid(tmp_path):
     assert p2 == p and (n2.n, n2.dt, n2.save_every, n2.shape_every) == (41, 0.03, 0.06, 0.48)
     assert n2.save_stride == n.save_stride and n2.shape_stride == n.shape_stride
     assert _params_of_command(to_command(p, n)) == (p2, n2)
+
+
+def test_a_failing_step_pauses_with_a_message_and_reset_recovers(server):
+    ex = server.explorer
+
+    def broken(state):
+        raise FloatingPointError("singular matrix")
+
+    ex._stepper.step = broken  # the stepping thread's next step fails
+    assert _wait(lambda: _state(server)["paused"], 5)
+    s = _state(server)
+    assert "blew up" in s["message"] and "FloatingPointError: singular matrix" in s["message"]
+    assert _get(server.url + "state")[0] == 200  # the server keeps answering
+    _post(server.url + "control", {"action": "reset"})  # a new stepper, and running again
+    running = lambda st: not st["paused"] and st["t"] > 0 and not st["message"]  # noqa: E731
+    assert _wait(lambda: running(_state(server)), 5)
 
 
 def test_explorer_rejects_bad_settings_without_queueing():
@@ -217,11 +243,17 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-backg
 
 #: JavaScript: how many pixels of the view canvas have the filament's colour (#e65100)
 _FILAMENT_PIXELS = """() => {
-  const c = document.getElementById("view"), d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
+  const c = document.getElementById("view");
+  const d = c.getContext("2d").getImageData(0, 0, c.width, c.height).data;
   let n = 0;
-  for (let i = 0; i < d.length; i += 4) if (d[i] > 180 && d[i + 1] > 40 && d[i + 1] < 130 && d[i + 2] < 60) n++;
+  for (let i = 0; i < d.length; i += 4) {
+    if (d[i] > 180 && d[i + 1] > 40 && d[i + 1] < 130 && d[i + 2] < 60) n++;
+  }
   return n;
 }"""
+
+
+_MESSAGE_HAS = "() => document.getElementById('message').textContent.includes('%s')"
 
 
 @pytest.fixture()
@@ -280,14 +312,15 @@ def test_explorer_in_headless_chromium(app):
             # bad input: a clear message in the page, and the server keeps running
             page.fill("#mu", "-5")
             page.press("#mu", "Enter")
-            page.wait_for_function("() => document.getElementById('message').textContent.includes('must be > 0')")
+            page.wait_for_function(_MESSAGE_HAS % "must be > 0")
             assert page.text_content("#message") == "mu (elasto-electro-viscous number) must be > 0, got -5"
             page.fill("#alpha", "abc")
             page.press("#alpha", "Enter")
-            page.wait_for_function("() => document.getElementById('message').textContent.includes('real number')")
+            page.wait_for_function(_MESSAGE_HAS % "real number")
             n = page.evaluate("() => window.explore.frames()")
             page.wait_for_function(f"() => window.explore.frames() > {n + 5}", timeout=10000)
             assert proc.poll() is None
-            assert page.evaluate("() => window.explore.last().params") == {"E": 1.5, "mu": 2000.0, "alpha": 0.3}
+            last = page.evaluate("() => window.explore.last().params")
+            assert last == {"E": 1.5, "mu": 2000.0, "alpha": 0.3}
         finally:
             browser.close()

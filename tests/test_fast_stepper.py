@@ -187,3 +187,41 @@ def test_steps_depend_only_on_the_state():
         np.testing.assert_array_equal(x.r, y.r)
         np.testing.assert_array_equal(x.tension, y.tension)
         np.testing.assert_array_equal(x.x_p, y.x_p)
+
+
+def _same_state(a, b) -> None:
+    for f in ("t", "step", "theta", "theta_prev", "P_Q", "P_3", "omega", "theta_check"):
+        assert getattr(a, f) == getattr(b, f), f
+    for f in ("x_p", "U", "r", "tension", "history"):
+        x, y = getattr(a, f), getattr(b, f)
+        assert (x is None and y is None) or np.array_equal(x, y), f
+
+
+@pytest.mark.parametrize("scheme", ["paper", "bdf2"])
+def test_advance_equals_repeated_steps_bit_for_bit(scheme):
+    # advance(state, n): n steps in one compiled call; from the start (bdf2: the backward-Euler first
+    # step inside the loop) and from a state in mid-run, every field identical to n calls of step()
+    s = make_stepper(P, Numerics(n=31, dt=5e-3, t_end=1.0, eps_P=0.1, scheme=scheme))
+    st = s.initial_state()
+    for start in (st, s.advance(st, 7)[0]):
+        a = start
+        for _ in range(23):
+            a = s.step(a)
+        b, n_done = s.advance(start, 23)
+        assert n_done == 23
+        _same_state(a, b)
+    with pytest.raises(ValueError, match="n_steps"):
+        s.advance(st, 0)
+
+
+@pytest.mark.parametrize("scheme", ["paper", "bdf2"])
+def test_advance_stops_at_the_first_non_finite_step(scheme):
+    # a NaN in the state: the first step is already non-finite, so the loop stops after it and hands
+    # back that state (the run loop reports the blow-up at its time) with n_done = 1
+    s = make_stepper(P, Numerics(n=31, dt=5e-3, t_end=1.0, eps_P=0.1, scheme=scheme))
+    st, _ = s.advance(s.initial_state(), 3)
+    st.r = st.r.copy()
+    st.r[10, 0] = np.nan
+    bad, n_done = s.advance(st, 50)
+    assert n_done == 1 and bad.step == st.step + 1 and bad.t == bad.step * s.dt
+    assert not (np.isfinite(bad.omega) and np.isfinite(bad.r).all())

@@ -1,6 +1,6 @@
 """Every paper figure in its fast version (CLI), and the reproduce page in headless Chromium.
 
-The fast versions (N = 21, runs of 4 time units, a few points each) check the whole pipeline — runs
+The fast versions (N = 21, N = 31 for Fig. 8; short runs, a few points each) check the whole pipeline — runs
 through the sweep cache, analysis, theory, drawing — in seconds; they are not the paper's numbers. All
 tests share one cache, so each run is computed once for the whole module.
 """
@@ -88,6 +88,56 @@ def test_figure_uses_the_cache_from_the_environment(cache, tmp_path, monkeypatch
     # the second call found every run in that cache: no run was computed or rewritten
     assert _store_files(cache) == before
     assert (tmp_path / "b" / "fig5.png").exists()
+
+
+def test_fast_fig8_shows_the_onset_and_the_jump(cache, tmp_path):
+    """Issue 11 ("a fast mode must still show the figure's shape"): the fast Fig. 8 (N = 31) places
+    Ē_cri1 at every μ̄ and Ē_cri2 at μ̄ = 500 and 2000 (stationary, oscillating and spinning runs).
+    Source: the full version's Ē_cri1 ≈ 1.58, 1.27, 1.17 and Ē_cri2 ≈ 1.8, 1.4 (docs/figures.md);
+    tolerance: the fast brackets (measured (1.4, 1.7), (1.2, 1.4), (1.15, 1.2) and (1.7, 1.8),
+    (1.4, 1.5)) must contain them to within 0.1, less than the fast grid spacing."""
+    r = CliRunner().invoke(main, ["figure", "8", "--fast", "--cache", str(cache), "--out", str(tmp_path),
+                                  "--no-progress", "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout.strip().splitlines()[-1])
+    full = {"500": (1.58, 1.8), "2000": (1.27, 1.4), "8000": (1.17, None)}
+    for n in info["numbers"]:
+        mu = n["quantity"].rsplit("=", 1)[1]
+        for text, ref in zip(n["ours"].split("; "), full[mu]):
+            if ref is None:
+                continue
+            lo, hi = (float(x) for x in re.search(r"\(([\d.]+), ([\d.]+)\)", text).groups())
+            assert lo - 0.1 <= ref <= hi + 0.1, (mu, text, ref)
+
+
+def test_sigterm_stops_a_figure_like_ctrl_c(monkeypatch, tmp_path):
+    """``figure`` turns SIGTERM into a clean interruption (exit 130, one message) only while it works:
+    the handler before it is back afterwards."""
+    import os
+    import signal
+
+    from elastoquincke.figures import reproduce as figures_reproduce
+
+    seen = []
+    previous = signal.signal(signal.SIGTERM, lambda signum, frame: seen.append(signum))  # a safe guard
+    try:
+
+        class Killed:
+            @staticmethod
+            def make(*args, **kwargs):
+                os.kill(os.getpid(), signal.SIGTERM)
+                raise AssertionError("SIGTERM did not interrupt the figure")
+
+        monkeypatch.setattr(figures_reproduce, "figure_module", lambda number: Killed)
+        r = CliRunner().invoke(main, ["figure", "3", "--fast", "--no-progress", "--out", str(tmp_path),
+                                      "--cache", str(tmp_path / "cache")])
+        assert r.exit_code == 130, r.output
+        assert "interrupted: finished runs are kept in the cache" in r.output and not seen
+        assert signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL and not seen
+        os.kill(os.getpid(), signal.SIGTERM)  # the guard is back in place
+        assert seen == [signal.SIGTERM]
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _chromium() -> str | None:

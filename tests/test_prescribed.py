@@ -101,8 +101,8 @@ def test_compiled_equals_numpy():
     # the prescribed motion itself (theta, base position and velocity) bit for bit.
     c = Case.table1(1)
     kw = dict(n=51, dt=DT, t_end=15.0, eps=c.eps)
-    fast = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, **kw)
-    ref = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, backend="numpy", **kw)
+    fast = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, **kw).dataset
+    ref = run_prescribed(c.delta, c.amplitude, c.sigma_i, c.mu, backend="numpy", **kw).dataset
     assert fast.attrs["scheme"].endswith("FastPrescribedStepper)")
     assert ref.attrs["scheme"].endswith("PrescribedBaseStepper)")
     assert fast.sizes == ref.sizes and fast.attrs["status"] == "completed"

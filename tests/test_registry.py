@@ -20,8 +20,8 @@ P = Params(E=1.5, mu=635, alpha=0.3)
 
 
 def test_params_takes_the_scheme_names_from_the_registry():
-    assert SCHEMES == scheme_names() == ("bdf2", "paper")
-    with pytest.raises(ParameterError, match="scheme must be one of bdf2, paper, got 'euler'"):
+    assert SCHEMES == scheme_names() == ("bdf2", "paper", "bdf2-adaptive")
+    with pytest.raises(ParameterError, match="scheme must be one of bdf2, paper, bdf2-adaptive, got 'euler'"):
         Numerics(scheme="euler")
     with pytest.raises(ValueError, match="unknown scheme 'euler'"):
         scheme_info("euler")
@@ -31,15 +31,20 @@ def test_every_entry_builds_a_stepper_for_every_model_it_declares():
     for info in SCHEME_TABLE:
         assert info.order in (1, 2) and info.description
         for model in info.builders:
-            params = P if model == "full" else P.replace(filament=False)
+            params = {"full": P, "particle": P.replace(filament=False), "full3d": P.replace(motion="3d"),
+                      "particle3d": P.replace(filament=False, motion="3d"),
+                      "full-rpy": P.replace(hydrodynamics="rpy")}[model]
             assert model_of(params) == model
-            s = make_stepper(params, Numerics(n=21, dt=5e-3, t_end=1.0, scheme=info.name))
+            nm = Numerics(n=21, dt=5e-3, t_end=1.0, scheme=info.name)
+            s = make_stepper(params, nm)
             assert s.model == model and s.dt == 5e-3
             st = s.step(s.initial_state())
-            assert st.step == 1 and st.t == pytest.approx(5e-3)
+            # an adaptive scheme's step goes to the next saved sample (docs/architecture.md)
+            k = nm.save_stride if info.adaptive else 1
+            assert st.step == k and st.t == pytest.approx(k * 5e-3)
             assert {"torque_elastic", "torque_electric", "torque_hydro"} <= set(s.diagnostics(st))
-            if model == "full":
-                assert s.grid.n == 21 and st.r.shape == (21, 2)
+            if model in ("full", "full3d"):
+                assert s.grid.n == 21 and st.r.shape == (21, 2 if model == "full" else 3)
 
 
 def test_unknown_backend_and_model():

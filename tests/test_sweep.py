@@ -350,7 +350,7 @@ def test_minimal_keys_hash_the_integrator_and_full_keys_are_unchanged():
     full = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3})
     assert full.key == "E1.5_mu635_alpha0.3_a89d886dc3381fcd"
     with pytest.raises(ParameterError, match="unknown parameter"):
-        Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "rtol": 1e-8})  # full model: no rtol
+        Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "method": "LSODA"})  # full model: no method
     with pytest.raises(ParameterError, match="rtol"):
         Point.from_values({**MINI, "mu": 3000.0, "rtol": 2.0}, model="minimal")
 
@@ -363,10 +363,12 @@ def test_minimal_sweep_runs_caches_and_stores_the_result_summary(tmp_path):
     res = run_sweep(axes, out, base=MINI, model="minimal", workers=1)
     assert res.computed == 4 and res.failed == 0 and res.n_points == 4
     assert set(res.table["model"]) == {"minimal"}
-    # the table: the documented columns, with the integrator's after the parameters
+    # the table: the documented columns, with the integrator's after the parameters (rtol and atol,
+    # also fields of Numerics, in their place among the parameters, holding the integrator's values)
     cols = list(TABLE_COLUMNS)
     i = cols.index("model")
-    assert list(res.table.columns) == cols[:i] + ["method", "rtol", "atol", "max_step"] + cols[i:]
+    extra = [c for c in ("method", "rtol", "atol", "max_step") if c not in cols]
+    assert list(res.table.columns) == cols[:i] + extra + cols[i:]
     assert list(load_table(out)["rtol"]) == [1e-10, 1e-8, 1e-10, 1e-8]
     # the stored summary of a point is Result.summary() of the same run (one summarizer)
     p = res.points[1]

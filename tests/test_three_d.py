@@ -12,12 +12,8 @@ import numpy as np
 import pytest
 
 from elastoquincke.numerics.stepper import PaperStepper
-from elastoquincke.numerics.three_d import (
-    ParticleStepper3D,
-    ThreeDStepper,
-    build,
-    make_stepper_3d,
-)
+from elastoquincke.numerics.three_d import ParticleStepper3D, ThreeDStepper
+from elastoquincke.numerics.three_d_fast import build, make_stepper_3d
 from elastoquincke.params import Numerics, ParameterError, Params
 from elastoquincke.physics import quincke
 from elastoquincke.physics import quincke3d as q3

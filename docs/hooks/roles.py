@@ -14,16 +14,31 @@ from __future__ import annotations
 
 import re
 
-_ROLE = re.compile(r":(?:py:)?(?:func|class|mod|data|meth|attr|exc|obj|const|ref|term):<code>~?\.?([^<]*)</code>")
+_ROLES = "func|class|mod|data|meth|attr|exc|obj|const|ref|term"
+_ROLE = re.compile(rf":(?:py:)?(?:{_ROLES}):<code>~?\.?([^<]*)</code>")
 _LITERAL = re.compile(r"::</p>")
 #: ``[x](y)`` whose target has a space or a comma: a formula, never a link
-X
+_FORMULA_MD = re.compile(r'\[([^\]\n]*)\]\(([^)\n"]*[ ,][^)\n"]*)\)')
 _FORMULA_HTML = re.compile(r'<a href="([^"]*[ ,][^"]*)">([^<]*)</a>')
 
 
+#: fenced code blocks and inline code, left as they are
+_CODE = re.compile(r"^(```|~~~).*?^\1[^\n]*$|`[^`\n]*`", re.S | re.M)
+
+
+def _escape_formulas(text: str) -> str:
+    return _FORMULA_MD.sub(lambda m: f"[{m[1]}]&#40;{m[2]})", text)
+
+
 def on_page_markdown(markdown: str, **kwargs) -> str:
-    """Keep formula brackets of a page out of Markdown's link syntax (the page's text is unchanged)."""
-    return _FORMULA_MD.sub(lambda m: f"[{m[1]}]&#40;{m[2]})", markdown)
+    """Keep formula brackets of a page out of Markdown's link syntax, outside code (the page's text
+    is unchanged)."""
+    out, pos = [], 0
+    for m in _CODE.finditer(markdown):
+        out += [_escape_formulas(markdown[pos:m.start()]), m.group(0)]
+        pos = m.end()
+    out.append(_escape_formulas(markdown[pos:]))
+    return "".join(out)
 
 
 def on_page_content(html: str, **kwargs) -> str:

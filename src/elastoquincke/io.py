@@ -63,7 +63,57 @@ VARIABLES: dict[str, str] = {
     "t_shape": "dimensionless time of the saved filament shapes",
     "s": "arclength along the filament s/L",
     "r": "filament centreline r(s)",
+    # the three-dimensional model (Params(motion="3d"), models "full3d" and "particle3d"): the lab
+    # components that the planar model does not have, the body dipole component P_N, the orientation
+    # and the derived Euler angles (docs/three_d.md)
+    "omega_y": "particle rotation rate vector Omega, y component",
+    "omega_z": "particle rotation rate vector Omega, z component (about the field axis)",
+    "omega_magnitude": "magnitude |Omega| of the particle rotation rate",
+    "x_p": "particle centre, x component",
+    "U_x": "particle velocity, x component",
+    "P_N": "retarding dipole, e_1 = N component (particle frame; 0 in planar motion)",
+    "P_x": "retarding dipole, lab x component",
+    "P_y": "retarding dipole, lab y component",
+    "P_z": "retarding dipole, lab z component",
+    "e_p_x": "particle orientation e_p, x component",
+    "e_p_y": "particle orientation e_p, y component",
+    "e_p_z": "particle orientation e_p, z component",
+    "phi": "Euler angle phi (precession about e_z; derived, singular at theta = 0)",
+    "psi": "Euler angle psi (spin about e_p; derived, singular at theta = 0)",
+    "torque_elastic_y": "elastic torque of the filament on the particle (y component)",
+    "torque_elastic_z": "elastic torque of the filament on the particle (z component)",
+    "torque_electric_y": "electric torque P x E on the particle (y component)",
+    "torque_electric_z": "electric torque P x E on the particle (z component)",
+    "torque_hydro_y": "hydrodynamic torque on the particle (y component)",
+    "torque_hydro_z": "hydrodynamic torque on the particle (z component)",
+    "clamp_error": "clamp error |r_s(0) + e_p| of the filament base",
 }
+
+#: Model variants of the three-dimensional model: shapes with components x, y, z, 3-vector series.
+MODELS_3D = ("full3d", "particle3d")
+
+#: Long names that differ in the files of the 3D model (the same variable, read in 3D).
+_LONG_NAMES_3D: dict[str, str] = {
+    "omega": "particle rotation rate vector Omega, x component (= d theta/dt in the yz-plane)",
+    "theta": "Euler angle theta of the particle orientation e_p from e_z (derived)",
+    "P_Q": "retarding dipole, e_2 = Q component (particle frame)",
+    "P_3": "retarding dipole, e_3 = e_p component (particle frame)",
+    "torque_hydro": "hydrodynamic torque on the particle (x component)",
+}
+
+_SERIES_3D = [
+    "omega", "omega_y", "omega_z", "omega_magnitude", "theta", "phi", "psi",
+    "e_p_x", "e_p_y", "e_p_z", "x_p", "y_p", "z_p", "U_x", "U_y", "U_z",
+    "P_N", "P_Q", "P_3", "P_x", "P_y", "P_z",
+    "torque_elastic", "torque_elastic_y", "torque_elastic_z",
+    "torque_electric", "torque_electric_y", "torque_electric_z",
+    "torque_hydro", "torque_hydro_y", "torque_hydro_z",
+]
+
+
+def _components(model: str | None) -> list[str]:
+    """Components of the saved filament shapes: y, z (planar) or x, y, z (3D)."""
+    return ["x", "y", "z"] if model in MODELS_3D else ["y", "z"]
 
 _COMMON = [
     "omega", "theta", "y_p", "z_p", "U_y", "U_z", "P_Q", "P_3",
@@ -75,6 +125,10 @@ def series_names(model: str) -> list[str]:
     """Time-series variables written for a model (besides ``t``)."""
     if model == "full":
         return _COMMON + ["tension_base", "inextensibility_error"]
+    if model == "full3d":
+        return _SERIES_3D + ["tension_base", "inextensibility_error", "clamp_error"]
+    if model == "particle3d":
+        return list(_SERIES_3D)
     return list(_COMMON)
 
 
@@ -169,12 +223,14 @@ class MemoryWriter(_Writer):
         piece = {"names": self.names, "series": self.series.take(), "attrs": self.attrs}
         if self.s is not None:
             piece.update(s=self.s, shape_t=np.array(self.shape_t, dtype=float),
-                         shapes=np.array(self.shapes, dtype=float).reshape(-1, self.s.size, 2))
+                         shapes=np.array(self.shapes, dtype=float).reshape(
+                             -1, self.s.size, len(_components(self.model))))
         return _dataset_from_parts([piece])
 
 
-def _meta(name: str) -> dict[str, str]:
-    return {"units": "1", "long_name": VARIABLES[name]}
+def _meta(name: str, model: str | None = None) -> dict[str, str]:
+    long_name = _LONG_NAMES_3D.get(name, VARIABLES[name]) if model in MODELS_3D else VARIABLES[name]
+    return {"units": "1", "long_name": long_name}
 
 
 class NetCDFWriter(_Writer):
@@ -326,7 +382,7 @@ def _write_raw_part(final: Path, names, data, shape_t, shapes, s, attrs, state) 
         if s is not None:
             f.create_dataset("s", data=s)
             f.create_dataset("shape_t", data=shape_t.reshape(-1))
-            f.create_dataset("shapes", data=shapes.reshape(-1, s.size, 2))
+            f.create_dataset("shapes", data=shapes.reshape(-1, s.size, len(_components(attrs.get("model")))))
         for key, val in attrs.items():
             f.attrs[key] = val
         _save_state_h5py(f.create_group("checkpoint"), state)
@@ -365,22 +421,23 @@ def _netcdf_to_part(path: Path, part: Path) -> None:
     _write_raw_part(part, names, data, shape_t, shapes, s, attrs, state)
 
 
-def _netcdf_variables(out, names, n_t, s, n_sh) -> None:
+def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None) -> None:
     import h5py
 
+    comps = _components(model)
     dims: dict[str, int] = {"t": n_t}
     if s is not None:
-        dims.update(t_shape=n_sh, s=s.size, component=2)
+        dims.update(t_shape=n_sh, s=s.size, component=len(comps))
     out.dimensions = dims
     for k in names:
-        out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k))
+        out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k, model))
     if s is not None:
         out.create_variable("t_shape", ("t_shape",), float).attrs.update(_meta("t_shape"))
         out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
         v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
-        v[:] = np.array(["y", "z"], dtype=object)
+        v[:] = np.array(comps, dtype=object)
         out.create_variable("r", ("t_shape", "s", "component"), float,
-                            chunks=(max(1, min(n_sh, 64)), s.size, 2)).attrs.update(_meta("r"))
+                            chunks=(max(1, min(n_sh, 64)), s.size, len(comps))).attrs.update(_meta("r"))
 
 
 def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None) -> Path:
@@ -405,7 +462,7 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
             s = np.array(f["s"]) if "s" in f else None
             base_attrs = _attrs_dict(f)
     with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as out:
-        _netcdf_variables(out, names, n_t, s, n_sh)
+        _netcdf_variables(out, names, n_t, s, n_sh, str({**base_attrs, **(attrs or {})}.get("model", "full")))
         i = j = 0
         for fp in files:
             part = _read_raw_part(fp)
@@ -430,7 +487,22 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
 _STATE_SCALARS = ("t", "step", "theta", "theta_prev", "P_Q", "P_3", "omega", "theta_check")
 
 
+#: The vectors of a 3D state (:class:`~elastoquincke.numerics.three_d.State3D`), stored as attributes
+#: (q, q_prev, q_check: quaternions; P: body components; omega, x_p, U: lab 3-vectors).
+_STATE_VECTORS_3D = ("q", "q_prev", "q_check", "P", "omega", "x_p", "U")
+
+
+def _is_3d(state) -> bool:
+    return hasattr(state, "q")
+
+
 def _state_attrs(grp, state) -> None:
+    if _is_3d(state):  # the 3D model: t, step and the exact vectors (a checkpoint resumes bit for bit)
+        grp.attrs["t"] = float(state.t)
+        grp.attrs["step"] = int(state.step)
+        for k in _STATE_VECTORS_3D:
+            grp.attrs[k] = np.asarray(getattr(state, k), dtype=float)
+        return
     for k in _STATE_SCALARS:
         val = getattr(state, k)
         grp.attrs[k] = int(val) if k == "step" else float(val)
@@ -444,7 +516,7 @@ def save_state(grp, state) -> None:
     if state.r is not None:
         n = state.r.shape[0]
         if "node" not in grp.dimensions:
-            grp.dimensions = {"node": n, "xyz": 2}
+            grp.dimensions = {"node": n, "xyz": state.r.shape[1]}
             grp.create_variable("r", ("node", "xyz"), float)
             grp.create_variable("tension", ("node",), float)
         grp.variables["r"][:] = state.r
@@ -471,6 +543,16 @@ def _state_from_h5(grp):
     """A State from a checkpoint group (h5py; the netCDF groups of merged files read the same)."""
     from .numerics.stepper import State
 
+    if "q" in grp.attrs:  # a 3D state
+        from .numerics.three_d import State3D
+
+        st3 = State3D(t=float(np.asarray(grp.attrs["t"]).reshape(-1)[0]),
+                      step=int(np.asarray(grp.attrs["step"]).reshape(-1)[0]),
+                      **{k: np.array(grp.attrs[k], dtype=float).reshape(-1) for k in _STATE_VECTORS_3D})
+        if "r" in grp:
+            st3.r = np.array(grp["r"], dtype=float)
+            st3.tension = np.array(grp["tension"], dtype=float)
+        return st3
     # netCDF attributes read back through h5py are 1-element arrays
     a = {k: np.asarray(grp.attrs[k]).reshape(-1)[0] for k in _STATE_SCALARS}
     st = State(
@@ -582,13 +664,14 @@ def _dataset_from_parts(pieces: list[dict[str, Any]]) -> xr.Dataset:
 
     names = pieces[0]["names"]
     data = np.concatenate([p["series"] for p in pieces], axis=0)
+    model = str(pieces[-1]["attrs"].get("model", "full"))
     coords: dict[str, Any] = {"t": ("t", data[:, 0], _meta("t"))}
-    vars_ = {k: ("t", data[:, i + 1], _meta(k)) for i, k in enumerate(names[1:])}
+    vars_ = {k: ("t", data[:, i + 1], _meta(k, model)) for i, k in enumerate(names[1:])}
     if "shapes" in pieces[0]:
         s = pieces[0]["s"]
         coords["t_shape"] = ("t_shape", np.concatenate([p["shape_t"] for p in pieces]), _meta("t_shape"))
         coords["s"] = ("s", s, _meta("s"))
-        coords["component"] = ("component", np.array(["y", "z"]))
+        coords["component"] = ("component", np.array(_components(model)))
         vars_["r"] = (("t_shape", "s", "component"),
                       np.concatenate([p["shapes"] for p in pieces], axis=0), _meta("r"))
     return xr.Dataset(vars_, coords=coords, attrs=dict(pieces[-1]["attrs"]))

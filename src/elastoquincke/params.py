@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .numerics.registry import scheme_names
+from .numerics.registry import model_of, scheme_info, scheme_names
 
 __all__ = [
     "ParameterError",
@@ -36,6 +36,9 @@ __all__ = [
     "MIN_GRID_POINTS",
     "SCHEMES",
     "STOP_RULES",
+    "MOTIONS",
+    "HYDRODYNAMICS",
+    "check_compatible",
 ]
 
 #: Smallest grid the finite-difference stencils of the filament allow: the one-sided fourth-derivative
@@ -47,6 +50,12 @@ MIN_GRID_POINTS = 9
 SCHEMES = scheme_names()
 #: Values of Numerics.stop: run to t_end, or stop as soon as the run's regime is decided.
 STOP_RULES = ("t_end", "decided")
+#: Values of Params.motion: the paper's planar restriction, or the unconstrained 3D model
+#: (:mod:`elastoquincke.numerics.three_d`, ``docs/three_d.md``).
+MOTIONS = ("planar", "3d")
+#: Values of Params.hydrodynamics: the paper's local drag, or the Rotne–Prager–Yamakawa blob model with
+#: the filament's nonlocal self-interaction and the sphere–filament coupling (``docs/hydrodynamics.md``).
+HYDRODYNAMICS = ("local", "rpy")
 
 #: eps must keep c = 1 + 2 log(eps) < 0, i.e. eps < exp(-1/2).
 EPS_MAX = math.exp(-0.5)
@@ -120,6 +129,29 @@ class Params:
         Inextensibility penalty β_p of eq. fila_T (paper: 100).
     filament
         ``False`` gives a lone Quincke sphere (no filament), the limit of Appendix C.
+    motion
+        ``"planar"`` (default, the paper's restriction of §2.2: P in the yz-plane, φ = ψ = 0, P_N = 0)
+        or ``"3d"``: the unconstrained system (orientation as a quaternion, three dipole components,
+        the filament in x, y, z; :mod:`elastoquincke.numerics.three_d`, scheme ``"paper"`` only).
+    axial_drag
+        3D model only (``True`` needs ``motion="3d"``): add the filament's rotational drag about its own
+        centreline, transmitted to the sphere by a twist-rigid filament, to the torque balance
+        (default False: the no-twist model; ``docs/three_d.md``). A physical term of the torque
+        balance, hence a field of ``Params``, like ``filament``.
+    clamp_angle, clamp_tangent_angle
+        3D model only (non-zero needs ``motion="3d"``): the clamp geometry in the body frame
+        (``docs/three_d.md``, "What restores the oscillation"). The base sits on the sphere at the polar
+        angle ``clamp_angle`` β from −e_p, b = α(sin β e_2 − cos β e_3); the clamped base tangent makes
+        the angle ``clamp_tangent_angle`` χ with −e_p, t = sin χ e_2 − cos χ e_3 (radians, both towards
+        +e_2). Default 0, 0: the paper's radial clamp at −e_p. β = χ is a radial clamp elsewhere (the
+        same object); β ≠ χ puts the filament off the line through the centre (distance α|sin(β − χ)|),
+        so that every rotation of the sphere moves it through the fluid. Needs |χ − β| < π/2 (the
+        filament leaves the surface outwards) and 0 ≤ β ≤ π.
+    hydrodynamics
+        ``"local"`` (default, the paper: local slender-body drag on the filament, isolated-sphere drags)
+        or ``"rpy"``: the Rotne–Prager–Yamakawa blob model of :mod:`elastoquincke.physics.hydro` (the
+        filament's nonlocal self-interaction and the two-way sphere–filament coupling; planar model,
+        scheme ``"paper"``; ``docs/hydrodynamics.md``).
     """
 
     E: float
@@ -130,6 +162,11 @@ class Params:
     S: float = 0.84
     beta_p: float = 100.0
     filament: bool = True
+    motion: str = "planar"
+    axial_drag: bool = False
+    clamp_angle: float = 0.0
+    clamp_tangent_angle: float = 0.0
+    hydrodynamics: str = "local"
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -169,6 +206,33 @@ class Params:
             )
         if not isinstance(self.filament, bool):
             raise ParameterError(f"filament must be True or False, got {self.filament!r}")
+        if not isinstance(self.motion, str) or self.motion not in MOTIONS:
+            raise ParameterError(f"motion (planar or three-dimensional model) must be one of "
+                                 f"{', '.join(MOTIONS)}, got {self.motion!r}")
+        if not isinstance(self.axial_drag, bool):
+            raise ParameterError(f"axial_drag (filament's rotational drag about its axis, 3D model) must "
+                                 f"be True or False, got {self.axial_drag!r}")
+        if self.axial_drag and self.motion != "3d":
+            raise ParameterError("axial_drag=True needs motion='3d' (the planar model has no rotation "
+                                 f"about the filament's axis), got motion={self.motion!r}")
+        set_("clamp_angle", _number("clamp_angle", self.clamp_angle,
+                                    "polar angle of the clamp point from -e_p"))
+        _check("clamp_angle", self.clamp_angle, "polar angle of the clamp point from -e_p, radians",
+               ge=0, le=math.pi)
+        set_("clamp_tangent_angle", _number("clamp_tangent_angle", self.clamp_tangent_angle,
+                                            "angle of the clamped tangent from -e_p"))
+        if not abs(self.clamp_tangent_angle - self.clamp_angle) < 0.5 * math.pi:
+            raise ParameterError(
+                f"clamp_tangent_angle (angle of the clamped tangent from -e_p, radians) must be within "
+                f"pi/2 of clamp_angle={self.clamp_angle:g} (the filament must leave the sphere outwards), "
+                f"got {self.clamp_tangent_angle:g}")
+        if (self.clamp_angle != 0.0 or self.clamp_tangent_angle != 0.0) and self.motion != "3d":
+            raise ParameterError(
+                "clamp_angle/clamp_tangent_angle other than 0 need motion='3d' (the planar model has the "
+                f"paper's radial clamp), got motion={self.motion!r}")
+        if not isinstance(self.hydrodynamics, str) or self.hydrodynamics not in HYDRODYNAMICS:
+            raise ParameterError(f"hydrodynamics (hydrodynamic interaction model) must be one of "
+                                 f"{', '.join(HYDRODYNAMICS)}, got {self.hydrodynamics!r}")
 
     # ---- derived groups -------------------------------------------------------------------------
     @property
@@ -232,6 +296,13 @@ class Numerics:
         Relative perturbation ε_P of the initial dipole, eq. bp_perturb (paper: 1e-4 to 1e-3).
     theta0
         Initial orientation angle θ₀ of the particle (radians, from e_z).
+    eps_P_out
+        3D model only (``Params(motion="3d")``; must be 0 for a planar run, :func:`check_compatible`):
+        out-of-plane initial dipole perturbation, a body component P_N along e_1 (= e_x at φ₀ = 0) of
+        size eps_P_out·|P^∞| (default 0: the motion stays in the yz-plane).
+    phi0
+        3D model only (must be 0 for a planar run): initial rotation of the particle about the field
+        axis e_z (radians), applied after the tilt θ₀ about e_x (default 0).
     scheme
         Time scheme. ``"bdf2"`` (the default: the most accurate per unit of work) — second-order BDF
         with the tension solved together with the shape, its penalty implicit
@@ -253,7 +324,10 @@ class Numerics:
         estimated local error is at most atol + rtol·m in every controlled unknown (θ, P_Q, P_3, the
         filament shape; m its largest magnitude so far). There ``dt`` is the first step and the unit
         of the time grid on which samples lie (``save_every`` is rounded to a multiple of it); no step
-        is longer than ``save_every`` (:mod:`elastoquincke.numerics.bdf2_adaptive`).
+        is longer than ``save_every`` (:mod:`elastoquincke.numerics.bdf2_adaptive`). The defaults
+        (rtol = 1e-6: a local error per step; the growth rate σ_r ≪ the frequency, so σ_r needs a
+        tight one) keep σ_r at μ̄ = 635 within 0.5 % and the μ̄ = 825 limit cycle's amplitude and
+        period within 0.2 % at N = 201 (benchmarks/work_precision.py).
     """
 
     n: int = 201
@@ -266,8 +340,10 @@ class Numerics:
     scheme: str = "bdf2"
     max_inextensibility_error: float = 0.05
     stop: str = "t_end"
-    rtol: float = 1e-3
-    atol: float = 1e-8
+    rtol: float = 1e-6
+    atol: float = 1e-12
+    eps_P_out: float = 0.0
+    phi0: float = 0.0
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -308,6 +384,9 @@ class Numerics:
         _check("rtol", self.rtol, "relative error tolerance per step", gt=0, lt=1)
         set_("atol", _number("atol", self.atol, "absolute error tolerance per step"))
         _check("atol", self.atol, "absolute error tolerance per step", gt=0)
+        # initial conditions of the 3D model (Params(motion="3d")); the planar model ignores them
+        set_("eps_P_out", _number("eps_P_out", self.eps_P_out, "out-of-plane initial dipole perturbation"))
+        set_("phi0", _number("phi0", self.phi0, "initial rotation about the field axis"))
 
     @property
     def save_stride(self) -> int:
@@ -406,4 +485,30 @@ def split_overrides(
     )
 
 
-
+def check_compatible(params: Params, numerics: Numerics) -> None:
+    """ParameterError unless ``params`` and ``numerics`` make a run together: the scheme
+    ``numerics.scheme`` has a stepper for the model of ``params``
+    (:func:`~elastoquincke.numerics.registry.model_of`; ``motion="3d"`` needs ``scheme="paper"``), and
+    the 3D-only initial conditions ``eps_P_out`` and ``phi0`` are left at 0 for a planar run (never
+    silently ignored)."""
+    if params.motion != "3d":
+        for name in ("eps_P_out", "phi0"):
+            if getattr(numerics, name) != 0.0:
+                raise ParameterError(f"{name} (3D initial condition) must be 0 with motion='planar', got "
+                                     f"{getattr(numerics, name):g}; pass motion='3d' (--motion 3d)")
+    info = scheme_info(numerics.scheme)
+    model = model_of(params)
+    if model in info.builders:
+        return
+    have = [name for name in scheme_names() if model in scheme_info(name).builders]
+    if params.hydrodynamics != "local":
+        raise ParameterError(
+            f"hydrodynamics={params.hydrodynamics!r} is not implemented for scheme={numerics.scheme!r} "
+            f"with the model {model!r} (implemented: "
+            f"{', '.join(f'scheme={n!r}' for n in have) or 'none for this model'}; "
+            "hydrodynamics='rpy' needs motion='planar', filament=True, scheme='paper')")
+    if params.motion == "3d" and have:
+        raise ParameterError(f"motion='3d' is implemented for scheme={' or '.join(map(repr, have))} only; "
+                             f"pass scheme={have[0]!r} (got scheme={numerics.scheme!r})")
+    raise ParameterError(f"scheme={numerics.scheme!r} has no stepper for the model {model!r} (schemes "
+                         f"with one: {', '.join(have) or 'none'})")

@@ -19,6 +19,7 @@ import math
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -35,7 +36,7 @@ from .io import (
 )
 from .numerics.registry import make_stepper, scheme_info
 from .numerics.state import State
-from .params import Numerics, ParameterError, Params
+from .params import Numerics, ParameterError, Params, check_compatible
 from .result import Result
 
 __all__ = ["simulate", "resume", "BlowUp"]
@@ -88,6 +89,9 @@ def _blow_up_message(params: Params, numerics: Numerics, t: float, what: str) ->
 
 
 def _record(stepper, st: State) -> dict[str, float]:
+    record = getattr(stepper, "record", None)
+    if record is not None:  # the 3D steppers give their own sample (io.series_names of their model)
+        return record(st)
     d = stepper.diagnostics(st)
     d.update(
         t=st.t,
@@ -207,8 +211,9 @@ def _simulate(params, numerics=None, *, out=None, progress=False, stop_wall_time
                 f"{out} already holds a run ({_describe(out)}); pass overwrite=True (--overwrite) to "
                 f"replace it, or continue it with resume() (--resume {out})"
             )
+        check_compatible(params, numerics)  # e.g. motion="3d" needs scheme="paper"
         stepper = make_stepper(params, numerics)
-        s = stepper.grid.s if stepper.model == "full" else None
+        s = stepper.grid.s if _has_shapes(stepper) else None
         if out is not None:
             writer = NetCDFWriter(out, params, numerics, stepper.model, s, checkpoint_every=checkpoint_every)
         else:
@@ -314,7 +319,7 @@ def _resume(path, *, t_end=None, progress=False, stop_wall_time=None, callback=N
                    "(--t-end) to continue it")
             return RunOutcome("completed", msg, st, path, 0.0)
         stepper = make_stepper(params, numerics)
-        s = stepper.grid.s if stepper.model == "full" else None
+        s = stepper.grid.s if _has_shapes(stepper) else None
         writer = NetCDFWriter(path, params, numerics, model, s, mode="a", checkpoint_every=checkpoint_every)
         wall_before = float(attrs.get("wall_time_s", 0.0) or 0.0)
         return _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path,
@@ -347,7 +352,7 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
     params = stepper.params
     n_steps = numerics.n_steps
     save_stride, shape_stride = numerics.save_stride, numerics.shape_stride
-    has_shapes = stepper.model == "full"
+    has_shapes = _has_shapes(stepper)
     max_err = numerics.max_inextensibility_error
     bar = None
     if progress:
@@ -396,6 +401,10 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
                 if stop_wall_time is not None and time.perf_counter() - t0 > stop_wall_time:
                     raise KeyboardInterrupt("wall-time limit")
         message = f"reached t_end = {numerics.t_end:g} in {st.step} steps"
+        if hasattr(stepper, "step_counts"):  # adaptive scheme (engineer A): st.step counts Δt units
+            acc, rej = stepper.step_counts(st)
+            message = (f"reached t_end = {numerics.t_end:g} in {acc} accepted steps ({rej} rejected) "
+                       "under step-size control")
         if decider is not None and decider.decision.decided:
             writer.attrs.update(stopped_when_decided=decider.decision.summary(), t_stopped=st.t)
             message = (f"stopped_when_decided: {decider.decision.summary()} (at t = {st.t:g} of "
@@ -429,7 +438,24 @@ _NOT_FINITE = "the solution is no longer finite"
 
 
 def _finite(st: State) -> bool:
-    return math.isfinite(st.omega) and (st.r is None or bool(np.isfinite(st.r).all()))
+    om = st.omega  # a number (planar) or a 3-vector (3D model)
+    ok = math.isfinite(om) if isinstance(om, float) else bool(np.isfinite(om).all())
+    return ok and (st.r is None or bool(np.isfinite(st.r).all()))
+
+
+def _has_shapes(stepper) -> bool:
+    """Whether the model has a filament whose shapes r(s) are saved (planar or 3D)."""
+    return stepper.model in ("full", "full3d")
+
+
+def _reraise_interrupt(exc: SystemError) -> NoReturn:
+    """Ctrl-C or SIGTERM (``KeyboardInterrupt``, see ``_signals``) that arrived while compiled code ran
+    reaches Python as numba's ``SystemError("... returned a result with an exception set")`` caused by
+    the ``KeyboardInterrupt``: raise that, so that the run stops cleanly at its last saved sample."""
+    cause = exc.__cause__ or exc.__context__
+    if isinstance(cause, KeyboardInterrupt):
+        raise cause from None
+    raise exc
 
 
 def _advance(stepper, st: State, n: int, numerics: Numerics) -> State:
@@ -442,7 +468,10 @@ def _advance(stepper, st: State, n: int, numerics: Numerics) -> State:
     """
     advance = getattr(stepper, "advance", None)
     if advance is not None:
-        new, done = advance(st, n)
+        try:
+            new, done = advance(st, n)
+        except SystemError as exc:
+            _reraise_interrupt(exc)
         if not _finite(new):
             raise BlowUp(_blow_up_message(stepper.params, numerics, new.t, _NOT_FINITE))
         if done != n:
@@ -450,7 +479,10 @@ def _advance(stepper, st: State, n: int, numerics: Numerics) -> State:
                                "solution")
         return new
     for _ in range(n):
-        new = stepper.step(st)
+        try:
+            new = stepper.step(st)
+        except SystemError as exc:
+            _reraise_interrupt(exc)
         if not _finite(new):
             raise BlowUp(_blow_up_message(stepper.params, numerics, new.t, _NOT_FINITE))
         st = new

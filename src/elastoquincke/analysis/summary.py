@@ -8,7 +8,8 @@ turns NaN into ``None`` for JSON.
 It is the one summary of a run, whoever asks (``Result.summary()``, the sweep, the CLI): it picks
 the summariser of the dataset's ``model`` attribute from :data:`SUMMARISERS` —
 ``"full"`` (also when the attribute is missing) and ``"particle"``: :func:`summarize_planar`;
-``"minimal"``: :func:`summarize_minimal`; ``"prescribed"``: :func:`summarize_prescribed`.
+``"minimal"``: :func:`summarize_minimal`; ``"prescribed"``: :func:`summarize_prescribed`;
+``"full3d"`` and ``"particle3d"`` (the 3D model): :func:`~.three_d.summarize_3d`.
 
 Keys of :func:`summarize_planar` (definitions in ``docs/analysis.md``):
 
@@ -55,6 +56,7 @@ from .signals import (
     periodic_state,
 )
 from .swimming import swim_speed
+from .three_d import summarize_3d
 from .torques import torque_balance
 
 __all__ = ["summarize", "summarize_planar", "summarize_minimal", "summarize_prescribed", "SUMMARISERS",
@@ -313,6 +315,8 @@ SUMMARISERS = {
     "particle": summarize_planar,
     "minimal": summarize_minimal,
     "prescribed": summarize_prescribed,
+    "full3d": summarize_3d,  # the three-dimensional model (Params(motion="3d")), analysis/three_d.py
+    "particle3d": summarize_3d,
 }
 
 
@@ -332,5 +336,7 @@ def summary_to_json(summary: dict) -> dict:
             v = None
         elif isinstance(v, dict):
             v = summary_to_json(v)
+        elif isinstance(v, (list, tuple)):  # e.g. the 3D swim_velocity
+            v = [None if isinstance(x, float) and not math.isfinite(x) else _plain(x) for x in v]
         out[k] = v
     return out

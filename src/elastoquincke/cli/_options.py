@@ -36,7 +36,7 @@ from typing import Any
 
 import click
 
-from ..params import EPS_MAX, MIN_GRID_POINTS, ParameterError
+from ..params import EPS_MAX, HYDRODYNAMICS, MIN_GRID_POINTS, ParameterError
 
 __all__ = [
     "Float",
@@ -57,6 +57,7 @@ __all__ = [
     "apply",
     "physics_options",
     "runner_options",
+    "hydrodynamics_option",
 ]
 
 #: Extensions matplotlib's ``savefig`` writes with its standard backends (checked against matplotlib in
@@ -232,6 +233,12 @@ PHYSICS_OPTIONS = [
     click.option("--json", "as_json", is_flag=True, help="print one JSON object"),
 ]
 physics_options = apply(PHYSICS_OPTIONS)
+
+#: --hydrodynamics: the paper's local drag or the RPY interaction model (Params.hydrodynamics).
+hydrodynamics_option = click.option(
+    "--hydrodynamics", type=click.Choice(HYDRODYNAMICS), default="local", show_default=True,
+    help="hydrodynamic interactions: local (the paper) or rpy (Rotne-Prager-Yamakawa blobs: the "
+         "filament's nonlocal self-interaction and the sphere-filament coupling)")
 
 #: --workers, --scheduler, --scheduler-file, --progress/--no-progress (sweeps and figures).
 RUNNER_OPTIONS = [

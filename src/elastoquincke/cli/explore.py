@@ -19,7 +19,8 @@ from ._options import FINITE, GRID_POINTS, POSITIVE
 @click.option("--open", "open_browser", is_flag=True, help="open the page in a web browser")
 @click.option("--E", "E", type=FINITE, default=1.5, show_default=True, help="field strength Ē")
 @click.option("--mu", type=FINITE, default=825.0, show_default=True, help="elasto-electro-viscous number μ̄")
-@click.option("--alpha", type=FINITE, default=0.3, show_default=True, help="sphere radius / filament length α")
+@click.option("--alpha", type=FINITE, default=0.3, show_default=True,
+              help="sphere radius / filament length α")
 @click.option("--n", type=GRID_POINTS, default=51, show_default=True, help="grid points on the filament N")
 @click.option("--dt", type=POSITIVE, default=1e-2, show_default=True, help="time step")
 @click.option("--eps-P", "eps_P", type=FINITE, default=0.05, show_default=True,

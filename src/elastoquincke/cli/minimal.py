@@ -91,17 +91,21 @@ def minimal() -> None:
 @click.option("--rtol", type=Float(gt=0, lt=1), default=DEFAULT_RTOL, show_default=True,
               help="relative tolerance")
 @click.option("--atol", type=POSITIVE, default=DEFAULT_ATOL, show_default=True, help="absolute tolerance")
+@click.option("--until", "stop", type=click.Choice(["t_end", "decided"]), default="t_end", show_default=True,
+              help="t_end: run to --t-end; decided: stop as soon as the regime is classified (at --t-end "
+              "at the latest)")
 @click.option("--out", type=OutFile(NETCDF), default=None, help="netCDF file to write")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def run_cmd(
-    E, alpha, eps, R, S, mu, t_end, theta0, eps_P, save_every, initial, method, rtol, atol, out, as_json
+    E, alpha, eps, R, S, mu, t_end, theta0, eps_P, save_every, initial, method, rtol, atol, stop, out, as_json
 ):
     """Simulate the minimal model and summarise the final state."""
     from ..minimal import MinimalNumerics, simulate_minimal
 
     p = Params(E=E, mu=mu, alpha=alpha, **_extra(eps, R, S))
     nm = MinimalNumerics(
-        t_end=t_end, save_every=save_every, theta0=theta0, eps_P=eps_P, method=method, rtol=rtol, atol=atol
+        t_end=t_end, save_every=save_every, theta0=theta0, eps_P=eps_P, method=method, rtol=rtol, atol=atol,
+        stop=stop,
     )
     with sigterm_as_interrupt():
         res = simulate_minimal(p, nm, initial=initial)

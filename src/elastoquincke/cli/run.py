@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from .._files import atomic_path
-from ..params import Numerics, ParameterError, Params, load_toml, split_overrides
+from ..params import MOTIONS, Numerics, ParameterError, Params, load_toml, split_overrides
 from ._app import echo_json, main, use_file_backend
 from ._options import FINITE, GRID_POINTS, IMAGE, NONNEGATIVE, POSITIVE, OutDir, OutFile
 
@@ -23,6 +23,14 @@ _PARAM_FLAGS = [
     click.option("--S", "S", type=POSITIVE, help="permittivity ratio (default 0.84)"),
     click.option("--beta-p", "beta_p", type=NONNEGATIVE, help="inextensibility penalty β_p (default 100)"),
     click.option("--no-filament", "no_filament", is_flag=True, help="a lone Quincke sphere"),
+    click.option("--motion", type=click.Choice(MOTIONS), default=None,
+                 help="planar (default, the paper) or 3d (unconstrained; needs --scheme paper)"),
+    click.option("--axial-drag/--no-axial-drag", "axial_drag", default=None,
+                 help="3d: add the filament's rotational drag about its axis (default off: no twist)"),
+    click.option("--clamp-angle", "clamp_angle", type=FINITE,
+                 help="3d: polar angle (rad) of the clamp point from -e_p (default 0)"),
+    click.option("--clamp-tangent-angle", "clamp_tangent_angle", type=FINITE,
+                 help="3d: angle (rad) of the clamped tangent from -e_p (default 0: radial clamp)"),
 ]
 _NUMERIC_FLAGS = [
     click.option("--n", type=GRID_POINTS, help="grid points on the filament N (default 201)"),
@@ -34,6 +42,9 @@ _NUMERIC_FLAGS = [
                  help="filament-shape interval, a multiple of --save-every (default 0.5)"),
     click.option("--eps-P", "eps_P", type=FINITE, help="initial dipole perturbation ε_P (default 1e-3)"),
     click.option("--theta0", type=FINITE, help="initial orientation angle θ₀ (default 0)"),
+    click.option("--eps-P-out", "eps_P_out", type=FINITE,
+                 help="3d: out-of-plane dipole perturbation, along e_x, relative to |P^∞| (default 0)"),
+    click.option("--phi0", type=FINITE, help="3d: initial rotation about the field axis (rad, default 0)"),
     click.option("--scheme", type=str, help="time scheme: bdf2 (default, second order) or paper "
                  "(Appendix A, first order)"),
     click.option("--max-inextensibility-error", "max_inextensibility_error", type=POSITIVE,
@@ -195,7 +206,7 @@ def run(config, out, overwrite, resume_file, progress, checkpoint_every, as_json
             raise ParameterError("--overwrite cannot be used with --resume (a resumed run keeps its data)")
         with sigterm_as_interrupt():
             result = _resume(resume_file, t_end=flags.get("t_end"), progress=progress,
-                            checkpoint_every=checkpoint_every)
+                             checkpoint_every=checkpoint_every)
     else:
         params, numerics = params_from_flags(config, flags)
         check_run_size(params, numerics)

@@ -112,6 +112,7 @@ def stability_command(E, alpha, mu, n, frame, n_spec, eps, R, S, as_json):
 @click.option("--E", "E", required=True, type=NONNEGATIVE, help="field strength E/E_cri")
 @click.option("--alpha", required=True, type=POSITIVE, help="size ratio A/L")
 @click.option("--mu", required=True, callback=lambda ctx, param, v: _mu_range(v, ctx, param),
+              metavar="START:STOP[:STEP]",
               help="range of mu, start:stop (or start:stop:step for the stationary grid)")
 @click.option("--branch", default="spinning", show_default=True,
               help="stationary, spinning, periodic, or a comma list, or 'all'")

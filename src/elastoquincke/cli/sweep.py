@@ -292,6 +292,14 @@ def sweep(
     show_default=True,
     help="extra runs just above mu_cri1 for the (Ω^mag)² fit (0: use what exists)",
 )
+@click.option(
+    "--seed/--blind",
+    "seed",
+    default=True,
+    show_default=True,
+    help="bracket each threshold around its known value first (exact mu_cri1 of the discretised "
+    "model, fold of the spinning branch for mu_cri2), or search blind",
+)
 @_runner_options
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 def thresholds(
@@ -301,6 +309,7 @@ def thresholds(
     per_round,
     mu_tol,
     fit_points,
+    seed,
     workers,
     scheduler,
     scheduler_file,
@@ -312,7 +321,9 @@ def thresholds(
 
     Neighbouring points of different regime bracket a threshold; each bracket is refined with runs
     (bisection, several points per round when workers allow). μ̄_cri1 is also extrapolated from the
-    linear fit of (Ω^mag)² against μ̄ just above it (Fig. 6d–f).
+    linear fit of (Ω^mag)² against μ̄ just above it (Fig. 6d–f). With --seed (default) the refinement
+    first brackets each threshold around its known value (two runs at μ̄_seed·(1 ∓ 0.005)); the runs
+    stop when their regime is decided unless --stop t_end is given.
 
     Example: elastoquincke thresholds --E 1.5 --alpha 0.3 --mu 500:3000:100 --t-end 2000 --json
     """
@@ -338,6 +349,7 @@ def thresholds(
                 mu_tol=mu_tol,
                 fit_points=fit_points,
                 progress=progress,
+                seed=seed,
             )
     except KeyboardInterrupt as exc:
         click.echo(_interrupted_message(exc, out, "runs", "thresholds"), err=True)
@@ -353,6 +365,8 @@ def thresholds(
             "mu_cri2",
             "mu_cri2_bracket",
             "mu_cri2_note",
+            "mu_cri1_seed",
+            "mu_cri2_seed",
             "mu_cri1_extrapolated",
             "mu_cri1_fit_r2",
             "mu_cri1_fit_points",

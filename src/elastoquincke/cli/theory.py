@@ -19,6 +19,7 @@ from ._options import (
     POSITIVE,
     POSITIVE_VALUES,
     OutFile,
+    hydrodynamics_option,
     physics_options,
 )
 
@@ -130,9 +131,10 @@ def _plot_sigma(path, rows, mu_c, E, alpha, model):
 # ---- critical ---------------------------------------------------------------------------------------------
 @main.command("critical")
 @click.option("--E", "E", default=None, type=NONNEGATIVE_VALUES,
-              help="field strength(s) E/E_cri: value, list or range (with --plot default 1.1:1.7:0.05)")
+              help="field strength(s) E/E_cri: value, list or range  [required without --plot, "
+                   "which defaults to 1.1:1.7:0.05]")
 @click.option("--alpha", default=None, type=POSITIVE_VALUES,
-              help="size ratio(s) A/L (with --plot default 0.2,0.3,0.4,0.5)")
+              help="size ratio(s) A/L  [required without --plot, which defaults to 0.2,0.3,0.4,0.5]")
 @click.option("--model", default="leading-order", show_default=True, type=click.Choice(list(CRITICAL_MODELS)),
               help="model for mu_cri1: the LSA (leading-order: eq. hsig; full) or the exact discretised "
                    "stability (exact)")
@@ -192,9 +194,15 @@ def _plot_critical(path, rows, model):
 @click.option("--alpha", required=True, type=POSITIVE, help="size ratio A/L")
 @click.option("--E", "E", default=None, type=NONNEGATIVE,
               help="field strength E/E_cri: also report the steady spin rate")
+@hydrodynamics_option
+@click.option("--blobs", default=201, show_default=True, type=click.IntRange(min=3),
+              help="filament blobs of the rpy rod (--hydrodynamics rpy)")
 @physics_options
-def rigid_rod_command(alpha, E, eps, R, S, as_json):
-    """Critical field of a sphere with a rigid rod, E_cri = sqrt(1+F) (Appendix C), and its spin rate."""
+def rigid_rod_command(alpha, E, hydrodynamics, blobs, eps, R, S, as_json):
+    """Critical field of a sphere with a rigid rod, E_cri = sqrt(1+F) (Appendix C), and its spin rate.
+
+    With --hydrodynamics rpy, E_cri and F come from the RPY blob model's own rotational resistance of
+    the sphere + straight filament (interactions included), printed beside the Appendix C values."""
     from ..theory import rigid_rod
 
     a_v, eps_v, E_v = alpha, eps, E
@@ -206,15 +214,25 @@ def rigid_rod_command(alpha, E, eps, R, S, as_json):
         "beta_hat": rigid_rod.beta_hat(p.alpha, p.eps),
         "b_over_L": rigid_rod.pivot_distance(p.alpha, p.eps),
     }
+    one_plus_f = 1.0 + out["F"]
+    if hydrodynamics != "local":
+        from ..physics.hydro import rod_drag_factor
+
+        one_plus_f = rod_drag_factor(p.alpha, p.eps, blobs)
+        out = {"alpha": p.alpha, "eps": p.eps, "hydrodynamics": hydrodynamics, "blobs": blobs,
+               "E_cri": math.sqrt(one_plus_f), "F": one_plus_f - 1.0,
+               "E_cri_local": out["E_cri"], "F_local": out["F"]}
     if E_v is not None:
-        omega = rigid_rod.spin_rate(p.E, p.alpha, p.kappa, p.eps)
+        ratio = p.E**2 / one_plus_f  # the torque balance of Appendix C with this model's 1 + F
+        omega = p.kappa * math.sqrt(ratio - 1.0) if ratio > 1.0 else 0.0
         out.update({"E": p.E, "kappa": p.kappa, "omega": omega,
                     "regime": "spinning" if omega > 0 else "stationary"})
     if as_json:
         echo_json(out)
     else:
+        w = max(9, *map(len, out))
         for k, v in out.items():
-            click.echo(f"{k:>9} = {v:.6g}" if isinstance(v, float) else f"{k:>9} = {v}")
+            click.echo(f"{k:>{w}} = {v:.6g}" if isinstance(v, float) else f"{k:>{w}} = {v}")
 
 
 # ---- design ---------------------------------------------------------------------------------------------

@@ -104,12 +104,14 @@ class Explorer:
         if not (1 <= fps <= 120):
             raise ParameterError(f"fps (frames per second) must be between 1 and 120, got {fps!r}")
         self.params, self.numerics = params, numerics
-        self.speed, self.fps, self.window, self.metrics_every = float(speed), float(fps), window, metrics_every
+        self.speed, self.fps = float(speed), float(fps)
+        self.window, self.metrics_every = window, metrics_every
         self._commands: queue.SimpleQueue = queue.SimpleQueue()
         self._cond = threading.Condition()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._paused = False
+        self._halted = False  # paused because the run blew up (reset resumes)
         self._message = ""
         self._rate = 0.0
         self._max_rate = math.nan
@@ -173,9 +175,11 @@ class Explorer:
                 raise ParameterError(f"speed (simulated time per second) must be a number > 0, got {speed!r}")
         p_changes = {k: v for k, v in parsed.items() if k in STEERABLE}
         n_changes = {k: v for k, v in parsed.items() if k in RESTARTING}
+        # validated now (the error goes to the caller); applied later on top of whatever the stepping
+        # thread has by then, so that two quick changes of different parameters both hold
         new_params = self.params.replace(**p_changes) if p_changes else None
         new_numerics = self.numerics.replace(**n_changes) if n_changes else None
-        self._commands.put(("set", new_params, new_numerics, speed))
+        self._commands.put(("set", p_changes, n_changes, speed))
         return {
             "params": (new_params or self.params).to_dict(),
             "numerics": (new_numerics or self.numerics).to_dict(),
@@ -247,6 +251,8 @@ class Explorer:
         elif kind == "reset":
             self._build(reset=True)
             self._metrics = {}
+            if self._halted:  # paused by a blow-up: the new run starts running
+                self._paused = self._halted = False
         elif kind == "perturb":
             p, st = self.params, self._state.copy()
             st.P_Q += random.choice((-1.0, 1.0)) * cmd[1] * p.kappa * p.eta * max(p.E, 1e-12)
@@ -254,9 +260,11 @@ class Explorer:
             self._state = st
             self._new_segment()
         elif kind == "set":
-            _, new_params, new_numerics, speed = cmd
+            _, p_changes, n_changes, speed = cmd
             if speed is not None:
                 self.speed = float(speed)
+            new_params = self.params.replace(**p_changes) if p_changes else None
+            new_numerics = self.numerics.replace(**n_changes) if n_changes else None
             if new_numerics is not None:
                 self.numerics = new_numerics
                 if new_params is not None:
@@ -294,7 +302,7 @@ class Explorer:
             self._n_samples += 1
 
     def _blown(self, why: str) -> None:
-        self._paused = True
+        self._paused = self._halted = True
         self._message = (f"the simulation blew up at t = {self._state.t:.5g} ({why}); "
                          "reset, or change the parameters and reset")
 
@@ -302,20 +310,26 @@ class Explorer:
         slice_s = 1.0 / self.fps
         self._last_metrics = 0.0
         rate_t, rate_sim = time.perf_counter(), self._state.t
+        last_publish = 0.0
         while not self._stop.is_set():
             t0 = time.perf_counter()
+            applied = False
             while True:
                 try:
                     cmd = self._commands.get_nowait()
                 except queue.Empty:
                     break
+                applied = True
                 try:
                     self._apply(cmd)
                 except Exception as exc:  # a stepper that cannot be built for these numbers: say so
                     self._paused = True
                     self._message = f"{type(exc).__name__}: {exc}"
             if not self._paused:
-                self._advance(t0 + 0.9 * slice_s)
+                try:
+                    self._advance(t0 + 0.9 * slice_s)
+                except Exception as exc:  # e.g. a singular solve: stop stepping, keep serving
+                    self._blown(f"{type(exc).__name__}: {exc}")
             now = time.perf_counter()
             if now - rate_t >= 1.0 or self._paused:
                 if not self._paused:
@@ -323,13 +337,16 @@ class Explorer:
                 else:
                     self._rate = 0.0
                 rate_t, rate_sim = now, self._state.t
-            if now - self._last_metrics >= self.metrics_every:
+            running = not self._paused
+            if (running or applied) and now - self._last_metrics >= self.metrics_every:
                 self._last_metrics = now
                 try:
                     self._metrics = self.metrics()
                 except Exception as exc:  # never let a measurement stop the simulation
                     self._metrics = {"regime": "undecided", "reason": f"analysis failed: {exc}"}
-            self._publish()
+            if running or applied or now - last_publish >= 0.5:  # paused: two frames a second
+                self._publish()
+                last_publish = now
             time.sleep(max(0.0, t0 + slice_s - time.perf_counter()))
 
     def _advance(self, deadline: float) -> None:

@@ -27,7 +27,6 @@ from __future__ import annotations
 import json
 import logging
 import threading
-from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from importlib import resources
 from typing import Any
@@ -87,7 +86,8 @@ class _Handler(BaseHTTPRequestHandler):
         elif path == "/state":
             self._json(200, ex.snapshot())
         elif path == "/export":
-            self._json(200, {"toml": to_toml(ex.params, ex.numerics), "command": to_command(ex.params, ex.numerics)})
+            self._json(200, {"toml": to_toml(ex.params, ex.numerics),
+                             "command": to_command(ex.params, ex.numerics)})
         elif path == "/export.toml":
             self._send(200, to_toml(ex.params, ex.numerics).encode(), "application/toml; charset=utf-8",
                        {"Content-Disposition": 'attachment; filename="explore.toml"'})
@@ -199,7 +199,8 @@ class ExplorerServer(ThreadingHTTPServer):
         self.server_close()
 
 
-def make_server(explorer: Explorer | None = None, *, host: str = "127.0.0.1", port: int = 0) -> ExplorerServer:
+def make_server(explorer: Explorer | None = None, *, host: str = "127.0.0.1",
+                port: int = 0) -> ExplorerServer:
     """A server for ``explorer`` (default: a new :class:`Explorer`) on ``host:port`` (0: a free port),
     its simulation started; call ``serve_forever()`` or :meth:`ExplorerServer.serve_in_thread`."""
     explorer = (explorer or Explorer()).start()

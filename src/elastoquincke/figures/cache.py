@@ -57,7 +57,9 @@ _FAST = {
     # sweeps reduce each run to its regime: the runs must be long enough to be decided (t = 300 at
     # Δt = 0.01 decides stationary, undulating and spinning states at N = 21 in a second or two)
     "sweep": dict(n=21, dt=1e-2, t_end=300.0, save_every=0.05, shape_every=10.0),
-    "sweep8": dict(n=21, dt=1e-2, t_end=300.0, save_every=0.05, shape_every=10.0),
+    # Fig. 8 reaches Ē = 1.8: at N = 21 even the spinning runs there collapse; N = 31 resolves the
+    # fields of figures/fig8.py's FAST_FIELDS (the larger Ē of each μ̄ blow up at N = 31 as well)
+    "sweep8": dict(n=31, dt=1e-2, t_end=600.0, save_every=0.05, shape_every=10.0, stop="decided"),
     "growth": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
     "minimal": dict(t_end=80.0, save_every=0.125),
 }

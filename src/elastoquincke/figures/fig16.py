@@ -1,7 +1,8 @@
 """Fig. 16: the two-rod minimal model at (Ē, α) = (1.5, 0.3). (a) Ω̄^mag of the particle (diamonds) and
 of rod #2 (circles) against μ̆ with the regimes (stationary, wiggling, spinning) and μ̆_cri1, μ̆_cri2;
 (b) σ_r and σ_i against μ̆: LSA (red, :mod:`elastoquincke.theory.minimal_lsa`) and growth rates fitted to
-simulations (blue), with μ̆_cri0. The runs are sweep points (model ``minimal``), cached.
+simulations (blue), with μ̆_cri0. The runs are sweep points (model ``minimal``), cached; each stops
+once its regime is decided (``stop="decided"``: panel (a) needs the regime and Ω^mag, not the series).
 
 The drawing of each panel is a function of its own, also used by ``elastoquincke minimal lsa --plot``
 and ``minimal diagram``: :func:`plot_diagram` (a), :func:`plot_dispersion` (b), :func:`plot_figure16`
@@ -78,7 +79,7 @@ def make(out_dir, ctx) -> FigureOutput:
     save = ctx.numerics("minimal")["save_every"]
     pts = [
         Point.from_values(
-            {"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save},
+            {"E": E, "mu": m, "alpha": ALPHA, "t_end": _t_end(m, ctx), "save_every": save, "stop": "decided"},
             model="minimal",
         )
         for m in mus

@@ -19,14 +19,22 @@ __all__ = ["make", "MUS"]
 
 MUS = (500.0, 2000.0, 8000.0)
 FULL_FIELDS = tuple(float(v) for v in np.round(np.arange(0.9, 2.001, 0.05), 3))
-#: Ē of the fast version: at its N = 21 the runs at Ē ≳ 2 (and at μ̄ ≳ 2000) are not resolved.
-FAST_FIELDS = (0.9, 1.5, 1.8)
+#: Ē of the fast version per μ̄ (N = 31): each μ̄ up to the largest Ē whose run that grid resolves
+#: (beyond it the coarse filament collapses: inextensibility error > 5 %), so that the panel still
+#: shows the shape — Ω̄^mag = 0, the oscillating branch, the jump to the spinning branch.
+#: Few points (the oscillating runs need t̄ ≈ 400–500 to be decided): each Ē_cri lies in one bracket.
+FAST_FIELDS = {
+    500.0: (0.9, 1.4, 1.7, 1.8),
+    2000.0: (0.9, 1.2, 1.4, 1.5),
+    8000.0: (0.9, 1.1, 1.15, 1.2),
+}
 
 
 @_timed
 def make(out_dir, ctx) -> FigureOutput:
     """Regenerate Fig. 8 into ``out_dir/fig8.png``."""
-    fields = FAST_FIELDS if ctx.fast else FULL_FIELDS
+    fields_of = FAST_FIELDS if ctx.fast else dict.fromkeys(MUS, FULL_FIELDS)
+    fields = sorted({E for f in fields_of.values() for E in f})
     fig, axes = new_figure(1, 1, size=(7.5, 5.5))
     ax = axes[0, 0]
     kappa = Params(E=1.5, mu=1.0, alpha=ALPHA).kappa
@@ -39,7 +47,7 @@ def make(out_dir, ctx) -> FigureOutput:
     colors = ("tab:blue", "tab:orange", "tab:green")
     for mu, col in zip(MUS, colors):
         tab = ctx.sweep(
-            f"fig8-mu{mu:g}", {"E": list(fields)}, {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8")}
+            f"fig8-mu{mu:g}", {"E": list(fields_of[mu])}, {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8")}
         )
         rows = table_rows(tab)
         E = np.array([r["E"] for r in rows])
@@ -92,6 +100,12 @@ def make(out_dir, ctx) -> FigureOutput:
     ax.set_title(
         rf"$\alpha$ = {ALPHA:g}; stars: $\bar E_{{cri1}}$ (green), $\bar E_{{cri2}}$ (magenta)", fontsize=9
     )
+    if ctx.fast:
+        notes.append(
+            "fast version (N = 31): Ē only up to "
+            + ", ".join(f"{max(fields_of[mu]):g} at μ̄ = {mu:g}" for mu in MUS)
+            + " — beyond, the coarse filament collapses"
+        )
     if not math.isfinite(kappa):
         notes.append("kappa undefined")
     path = finish(fig, out_dir, 8, fast=ctx.fast, notes=notes)

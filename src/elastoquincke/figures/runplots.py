@@ -25,13 +25,24 @@ def last_period_window(ds: xr.Dataset) -> tuple[float, float]:
     return float(t[0] + 0.9 * (t[-1] - t[0])), float(t[-1])
 
 
+def _is_3d(ds: xr.Dataset) -> bool:
+    """A run of the three-dimensional model (models ``full3d``, ``particle3d``)."""
+    model = ds.attrs.get("model", "full")
+    return (model.decode() if isinstance(model, bytes) else str(model)) in ("full3d", "particle3d")
+
+
 def _particle_circle(ax, centre, alpha, **kw):
     th = np.linspace(0, 2 * np.pi, 80)
     ax.plot(centre[0] + alpha * np.cos(th), centre[1] + alpha * np.sin(th), **kw)
 
 
 def plot_run(ds: xr.Dataset, path: str | Path, *, title: str | None = None) -> Path:
-    """Write a PNG with Ω(t), the particle trajectory and the filament over one period."""
+    """Write a PNG with Ω(t), the particle trajectory and the filament over one period (a run of the 3D
+    model: :func:`~.run3d.plot_run_3d`)."""
+    if _is_3d(ds):
+        from .run3d import plot_run_3d
+
+        return plot_run_3d(ds, path, title=title)
     path = Path(path)
     t = ds["t"].values
     om = ds["omega"].values
@@ -99,6 +110,10 @@ def animate_run(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frames: 
     ``progress(i, n)``, if given, is called after each frame (matplotlib's ``progress_callback``)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
+    if _is_3d(ds):  # the 3D model: a 3D animation
+        from .run3d import animate_run_3d
+
+        return animate_run_3d(ds, path, fps=fps, max_frames=max_frames, progress=progress)
     if "r" not in ds:
         raise ValueError(
             "this run has no filament shapes (lone particle or minimal model): nothing to animate"

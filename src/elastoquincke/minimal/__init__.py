@@ -2,7 +2,9 @@
 
 * :class:`MinimalParams` (:mod:`.params`) — its six dimensionless groups, validated by ``Params``;
 * :class:`MinimalNumerics` (:mod:`.numerics`) — frozen, validated integrator settings (t_end,
-  save_every, θ₀, ε_P, method, rtol, atol, max_step), with the measured defaults;
+  save_every, θ₀, ε_P, method, rtol, atol, max_step, stop), with the measured defaults;
+  ``stop="decided"`` ends a run once the shared classifier has decided it (the full model's
+  :class:`elastoquincke.analysis.StopWhenDecided`);
 * :func:`simulate_minimal` (:mod:`.run`) — one run, a :class:`~elastoquincke.result.Result` with
   status ``completed`` / ``blown_up`` / ``interrupted``;
 * :func:`summarize_minimal`, :func:`classify_minimal`, :func:`cycle_metrics`,

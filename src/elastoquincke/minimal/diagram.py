@@ -68,6 +68,7 @@ def diagram_point(
     t_end: float | None = None,
     initial: Any = None,
     method: str = "LSODA",
+    stop: str | None = None,
     **kw,
 ) -> dict[str, Any]:
     """One point of Fig. 16a: regime and the magnitudes Ω^mag, Ω₁^mag (max |·| over the last 10 %).
@@ -75,11 +76,22 @@ def diagram_point(
     Default LSODA at rtol = atol = 1e-10: on stationary and spinning points it needs 4–5× fewer
     evaluations than DOP853 (it switches to BDF once the state settles), and the cycle amplitude is
     still right to 4e-9 and the spinning Ω to 2e-10 (docs/minimal.md), ample for a diagram;
-    :func:`compute_diagram` picks per point (``_diagram_method``)."""
+    :func:`compute_diagram` picks per point (``_diagram_method``).
+
+    ``stop`` (``MinimalNumerics.stop``; default ``"decided"`` from the paper's initial state,
+    ``"t_end"`` from any other, see :func:`elastoquincke.thresholds.find_mu_cri2`): the run ends once
+    the shared classifier has decided its regime — a diagram needs the regime and Ω^mag, not the
+    whole series. Measured at
+    (1.5, 0.3) against full runs of ``recommended_t_end``: the same regimes at μ̆ = 1500 … 6000,
+    Ω^mag and Ω₁^mag within 6e-4 at μ̆ = 2600 (just above μ̆_cri1, the slowest approach to the
+    cycle), ≤ 3e-6 elsewhere, 2–5× less CPU time; a stationary point's Ω^mag is then ~1e-6 (the
+    zero tolerance) instead of ~1e-17 — zero on the diagram either way."""
     p = Params(E=E, mu=mu, alpha=alpha, **kw)
     te = recommended_t_end(p) if t_end is None else t_end
     cpu0 = time.process_time()
-    res = simulate_minimal(p, t_end=te, save_every=0.1, initial=initial, method=method)
+    if stop is None:
+        stop = "decided" if initial is None or (isinstance(initial, str) and initial == "paper") else "t_end"
+    res = simulate_minimal(p, t_end=te, save_every=0.1, initial=initial, method=method, stop=stop)
     out_method = method
     w = _window(res.dataset, 0.1)
     regime, reason = classify_minimal(res.dataset)
@@ -88,6 +100,7 @@ def diagram_point(
         "regime": regime,
         "reason": reason,
         "t_end": te,
+        "t_reached": float(res.dataset["t"].values[-1]),
         "omega_magnitude": float(np.max(np.abs(w["omega"].values))),
         "omega1_magnitude": float(np.max(np.abs(w["omega1"].values))),
         "omega_mean": float(w["omega"].mean()),
@@ -158,6 +171,11 @@ def diagram_dataset(E: float, alpha: float, points: list[dict[str, Any]], **kw) 
             ),
             "omega_mean": ("mu", [p["omega_mean"] for p in points], meta("mean Omega, last 10 %")),
             "t_end": ("mu", [p["t_end"] for p in points], meta("run length")),
+            "t_reached": (
+                "mu",
+                [p.get("t_reached", p["t_end"]) for p in points],
+                meta("time reached (earlier than t_end when the run stopped when decided)"),
+            ),
             "regime": ("mu", np.array([p["regime"] for p in points], dtype=str)),
         },
         coords={"mu": ("mu", mu, meta("EEV number of the minimal model"))},

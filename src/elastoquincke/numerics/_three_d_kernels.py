@@ -35,7 +35,9 @@ __all__ = ["COMPILED", "three_d_step", "three_d_diagnostics", "PRM", "ROW_OF", "
 
 #: layout of the float parameter vector ``prm``
 PRM = ("h", "dt", "mu", "c", "beta_p", "kappa", "eta", "E", "alpha", "drag", "sb", "sc", "tau",
-       "gamma_axial")
+       "gamma_axial", "t_1", "t_2", "t_3", "db_1", "db_2", "db_3", "offset")
+#: the clamp (body components, :func:`..physics.quincke3d.clamp_geometry`): base tangent t at
+#: ``prm[14:17]``, δb = b − α t at ``prm[17:20]``, ``prm[20]`` = 1 when δb ≠ 0 (off-centre clamp)
 #: layout of the boundary-weight vector ``bw``: base stencils over nodes 0..4 (already scaled),
 #: free-end stencils over nodes N-5..N-1 (scaled), centred interior weights
 #: wt = (D2 − α D3)·h³ [0:5], w1f = D1·h³ [5:10], w3f = D3·h³ [10:15], wpos [15:20], w1b = D1·h [20:25],
@@ -170,9 +172,10 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
 
 
 @njit
-def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma: no cover
+def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, G, prm, bw, kl, M, b):  # pragma: no cover
     """The coupled system in row-band storage ``M`` (rows in the order of the module docstring) and
-    its right-hand side ``b``; ``Rk`` = R(q^k), ``Rc`` = Ř."""
+    its right-hand side ``b``; ``Rk`` = R(q^k), ``Rc`` = Ř; ``G`` (4, 3): the lab clamp vectors t^k,
+    ť, δb^k, δb̌ (:class:`.three_d.ThreeDStepper`: the extra base terms of an off-centre clamp)."""
     n = r.shape[0]
     h, dt, mu, c = prm[0], prm[1], prm[2], prm[3]
     kap, eta, E, drag, sb, sc = prm[5], prm[6], prm[7], prm[9], prm[10], prm[11]
@@ -218,7 +221,7 @@ def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma:
         pr = 6 + i
         for k in range(5):
             M[pr, 9 + 3 * k + i - pr + kl] += bw[20 + k]
-        b[pr] = -Rk[i, 2] * h
+        b[pr] = G[0, i] * h
         # pos 9..11: force: (−D3 + T0 D1) r h³ − drag h³ U = 0
         pr = 9 + i
         M[pr, i - pr + kl] += drag
@@ -230,7 +233,7 @@ def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma:
         M[pr, 3 + i - pr + kl] += eta * s3
         b[pr] = 0.0
     # tangent rows, Ω columns: −h Δt [e_p]×
-    ep0, ep1, ep2 = Rk[0, 2], Rk[1, 2], Rk[2, 2]
+    ep0, ep1, ep2 = -G[0, 0], -G[0, 1], -G[0, 2]  # minus the tangent t^k (e_p^k: radial clamp)
     f = -dt * h
     M[6, 4 - 6 + kl] += f * (-ep2)
     M[6, 5 - 6 + kl] += f * ep1
@@ -238,17 +241,17 @@ def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma:
     M[7, 5 - 7 + kl] += f * (-ep0)
     M[8, 3 - 8 + kl] += f * (-ep1)
     M[8, 4 - 8 + kl] += f * ep0
-    # torque rows, Ω columns: the optional axial drag h³ γ ě ěᵀ (ě = Ř e_z)
+    # torque rows, Ω columns: the optional axial drag h³ γ ť ťᵀ
     ga = prm[13] * s3
     for i in range(3):
         for m in range(3):
-            M[12 + i, 3 + m - 12 - i + kl] += ga * Rc[i, 2] * Rc[m, 2]
+            M[12 + i, 3 + m - 12 - i + kl] += ga * G[1, i] * G[1, m]
     # torque rows, P columns: h³ ([E]× Ř)_{i,m}: row 0 = −E Ř[1, m], row 1 = E Ř[0, m], row 2 = 0
     for m in range(3):
         M[12, 6 + m - 12 + kl] += -E * Rc[1, m] * s3
         M[13, 6 + m - 13 + kl] += E * Rc[0, m] * s3
     # torque rows, r columns: −[ť]× ⊗ wt with ť = −Ř e_z
-    t0, t1, t2 = -Rc[0, 2], -Rc[1, 2], -Rc[2, 2]
+    t0, t1, t2 = G[1, 0], G[1, 1], G[1, 2]
     for k in range(5):
         w = bw[k]
         cx = 9 + 3 * k
@@ -259,6 +262,32 @@ def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma:
         M[13, cx + 2 - 13 + kl] += t0 * w
         M[14, cx + 0 - 14 + kl] += t1 * w
         M[14, cx + 1 - 14 + kl] += -t0 * w
+    if prm[20] != 0.0:
+        # off-centre clamp: torque += δb̌ × (T₀ ť − D3 r) h³; base position: + Δt sb [δb^k]× Ω = sb δb^k
+        q0, q1, q2 = G[3, 0], G[3, 1], G[3, 2]
+        b[12] += s3 * T0 * (q1 * t2 - q2 * t1)
+        b[13] += s3 * T0 * (q2 * t0 - q0 * t2)
+        b[14] += s3 * T0 * (q0 * t1 - q1 * t0)
+        for k in range(5):
+            w = bw[10 + k]
+            cx = 9 + 3 * k
+            M[12, cx + 1 - 12 + kl] += -q2 * w
+            M[12, cx + 2 - 12 + kl] += q1 * w
+            M[13, cx + 0 - 13 + kl] += q2 * w
+            M[13, cx + 2 - 13 + kl] += -q0 * w
+            M[14, cx + 0 - 14 + kl] += -q1 * w
+            M[14, cx + 1 - 14 + kl] += q0 * w
+        d0, d1, d2 = G[2, 0], G[2, 1], G[2, 2]
+        f = dt * sb
+        M[3, 4 - 3 + kl] += -f * d2
+        M[3, 5 - 3 + kl] += f * d1
+        M[4, 3 - 4 + kl] += f * d2
+        M[4, 5 - 4 + kl] += -f * d0
+        M[5, 3 - 5 + kl] += -f * d1
+        M[5, 4 - 5 + kl] += f * d0
+        b[3] += d0 * sb
+        b[4] += d1 * sb
+        b[5] += d2 * sb
     # free end: D3 (pos last..last+2), D2 (last+3..last+5), nodes N-5..N-1
     last = 15 + 3 * (n - 4)
     for k in range(5):
@@ -271,10 +300,11 @@ def three_d_assemble(r, T, t_int, x_p, P, Rk, Rc, prm, bw, kl, M, b):  # pragma:
 
 
 @njit
-def three_d_step(r, U, x_p, q, q_prev, P, prm, SS, SW, bw, ext0, lastrow, kl, M, ext, work, R):
+def three_d_step(r, U, omega, x_p, q, q_prev, P, prm, SS, SW, bw, ext0, lastrow, kl, M, ext, work, R):
     # pragma: no cover - compiled
     """One step. Returns one new array ``[u (3N+9), T (N), x_p^{k+1} (3), q^{k+1} (4), q̌ (4), swaps]``.
-    ``M``, ``ext``, ``work`` (3N + (3N+9) + 3N) and ``R`` (2, 3, 3) are scratch."""
+    ``M``, ``ext``, ``work`` (3N + (3N+9) + 3N) and ``R`` (2, 3, 3) are scratch; ``omega`` (Ω^k) enters
+    the tension flux of an off-centre clamp only (base velocity U^k + Ω^k × δb^k)."""
     n = r.shape[0]
     nu = 3 * n + 9
     out = np.empty(nu + n + 12)
@@ -283,15 +313,28 @@ def three_d_step(r, U, x_p, q, q_prev, P, prm, SS, SW, bw, ext0, lastrow, kl, M,
     tri = work[: 3 * n].reshape(3, n)
     b = work[3 * n : 3 * n + nu]
     t_int = work[3 * n + nu : 3 * n + nu + 3 * n].reshape(n, 3)
-    tension_solve(r, U, prm, SS, SW, T, t_int, tri)
+    _rot(q[0], q[1], q[2], q[3], R[0])
+    G = np.empty((4, 3))
+    Ue = np.empty(3)
+    for i in range(3):
+        G[0, i] = R[0, i, 0] * prm[14] + R[0, i, 1] * prm[15] + R[0, i, 2] * prm[16]
+        G[2, i] = R[0, i, 0] * prm[17] + R[0, i, 1] * prm[18] + R[0, i, 2] * prm[19]
+        Ue[i] = U[i]
+    if prm[20] != 0.0:
+        Ue[0] += omega[1] * G[2, 2] - omega[2] * G[2, 1]
+        Ue[1] += omega[2] * G[2, 0] - omega[0] * G[2, 2]
+        Ue[2] += omega[0] * G[2, 1] - omega[1] * G[2, 0]
+    tension_solve(r, Ue, prm, SS, SW, T, t_int, tri)
     # Ř = q^k ⊗ (q^{k−1})* ⊗ q^k, normalised
     d0, d1, d2, d3 = _qmul(q[0], q[1], q[2], q[3], q_prev[0], -q_prev[1], -q_prev[2], -q_prev[3])
     c0, c1, c2, c3 = _qmul(d0, d1, d2, d3, q[0], q[1], q[2], q[3])
     nc = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2 + c3 * c3)
     c0, c1, c2, c3 = c0 / nc, c1 / nc, c2 / nc, c3 / nc
-    _rot(q[0], q[1], q[2], q[3], R[0])
     _rot(c0, c1, c2, c3, R[1])
-    three_d_assemble(r, T, t_int, x_p, P, R[0], R[1], prm, bw, kl, M, b)
+    for i in range(3):
+        G[1, i] = R[1, i, 0] * prm[14] + R[1, i, 1] * prm[15] + R[1, i, 2] * prm[16]
+        G[3, i] = R[1, i, 0] * prm[17] + R[1, i, 1] * prm[18] + R[1, i, 2] * prm[19]
+    three_d_assemble(r, T, t_int, x_p, P, R[0], R[1], G, prm, bw, kl, M, b)
     for i in range(nu):
         ext[i] = ext0[i]
     swaps = band_solve(M, b, kl, ext, lastrow, prm[12], u)

@@ -12,7 +12,7 @@ step to step, in the manner of ``scipy.integrate.solve_ivp``: ``Numerics(rtol=..
 
   for r, x_p, θ, P_Q, P_3 (eqs. fila_pos, num_bc_s0_1, num_fix_tangent, num_PQ3), and the explicit
   coefficients extrapolated linearly in time, X* = (1 + ω) X^k − ω X^{k−1} (ω = 1: the fixed-step
-  scheme exactly). It is zero-stable for ω < 1 + √2; the controller keeps ω ≤ 2. The first step is
+  scheme exactly). It is zero-stable for ω < 1 + √2; the steps keep ω ≤ 2. The first step is
   backward Euler (no history), as in ``bdf2``.
 * **Error estimate (Milne's device).** The predictor is the quadratic through X^{k−2}, X^{k−1}, X^k
   extrapolated to t_{k+1}; its error is −h(h + h_k)(h + h_k + h_{k−1}) X'''/6, that of the corrector
@@ -20,19 +20,25 @@ step to step, in the manner of ``scipy.integrate.solve_ivp``: ``Numerics(rtol=..
   est = C / (C + P) · (X_corr − X_pred) (2/11 of the difference at ω = 1). It is measured on the
   differential unknowns that feed back into the dynamics: θ, P_Q, P_3 and the filament shape
   r_j − r_0 (not x_p, which nothing depends on; the tension, U and Ω are algebraic). The norm is the
-  maximum over the components of |est| / (atol + rtol·m), m the largest magnitude the component (for
-  the shape: max_j |r_j − r_0|) has had so far in the run — relative control of the small growing
-  perturbation of the linear regime, without collapsing steps where θ passes through zero.
-* **Controller.** Accept when the norm is ≤ 1; the next step is h·min(2, max(0.2, 0.9·err^{−1/3}))
-  (0.2 after a rejection at most; a step whose solution is not finite is retried at h/4). The first
+  maximum over θ, P_Q, P_3 and the shape (root mean square over the nodes) of |est| / (atol + rtol·m
+  + 1e-9·|X|), m the largest departure of the component
+  from its initial value so far in the run (for the shape: max_j |(r_j − r_0) − (r_j − r_0)(t=0)|)
+  — relative control of the small growing perturbation of the linear regime, which sets the growth
+  rate, without collapsing steps where θ passes through zero.
+* **Controller.** Accept when the norm is ≤ 1; the next step is h·min(3, max(0.2, 0.9·err^{−1/3}))
+  (0.2 after a rejection at most, and no growth on the step that follows a rejection; a step whose
+  solution is not finite is retried at h/4). The first
   two steps (backward Euler, then BDF2 with ω = 1) are taken at ``dt`` without an estimate (the
   predictor needs three levels).
 * **Samples on the grid.** The run loop's time grid stays t = k·``dt`` with samples every
   ``save_stride`` grid steps (:class:`~elastoquincke.params.Numerics`); one :meth:`~BDF2AdaptiveStepper.
   step` of this stepper goes from one sample time to the next (``State.step`` jumps by
-  ``save_stride``), landing exactly on it by clipping the last step (when less than two steps remain,
-  the remainder is split into two equal steps, so no step is tiny). The saved samples are true states
-  of the scheme, not interpolants; the largest step is the save interval.
+  ``save_stride``), landing exactly on it: the remaining time is cut into the fewest equal steps no
+  longer than SNAP = 0.8 times the controller's proposal (recomputed after every step; the margin
+  keeps a proposal that only just reaches a longer step from trying it and failing) and at most
+  twice the previous step, so no step is tiny and the step ratio stays 1 inside an interval. The
+  saved samples are true states of the scheme, not interpolants; the largest step is the save
+  interval, and the steps are save_every / k (k = 1, 2, 3, …).
 
 The state after each sample carries everything the next step needs — the two previous levels, the
 last two step sizes, the proposed step, the running magnitudes and the step counts — in
@@ -52,10 +58,19 @@ from .banded import band_solve
 from .bdf2 import BDF2Stepper
 from .state import State
 
-__all__ = ["BDF2AdaptiveStepper", "build", "HISTORY", "SAFETY", "FAC_MIN", "FAC_MAX"]
+__all__ = ["BDF2AdaptiveStepper", "build", "HISTORY", "SAFETY", "FAC_MIN", "FAC_MAX", "OMEGA_MAX", "SNAP"]
 
-#: the controller's safety factor, smallest and largest step ratio (FAC_MAX < 1 + √2: zero-stability)
-SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 2.0
+#: the controller's safety factor, smallest and largest change of the proposed step per step
+SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 3.0
+#: largest ratio of two successive steps (variable-step BDF2 is zero-stable for ω < 1 + √2)
+OMEGA_MAX = 2.0
+#: round-off floor of the tolerance, relative to the magnitude of the unknown itself: the departures
+#: that set the scale can be far smaller than the unknown (P_3 ~ 1 departs by O(θ²); r ~ 1 by the
+#: small shape perturbation), and an estimate below ~1e-9·|X| measures the round-off of the coupled
+#: solve (~1e-10 in r at N = 201), not the truncation error
+ROUND_FLOOR = 1e-9
+#: a step that lands on a sample time is tried only if it is <= SNAP × the proposal
+SNAP = 0.8
 #: a step below this fraction of ``dt`` means the controller failed (reported as a blow-up)
 H_MIN_FRACTION = 1e-6
 
@@ -137,10 +152,12 @@ def _var_step(r, r1, T_old, th, th1, pq, pq1, p3, p31, x, x1, order, h, w, co, S
 
 
 @njit
-def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW, kl, ext0, lastrow,
-                      M, ext, b, rows, cols, work):  # pragma: no cover - compiled
+def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, shape0, co, SS, SW, kl, ext0,
+                      lastrow, M, ext, b, rows, cols, work):  # pragma: no cover - compiled
     """Steps from t to t_target (landing on it) under error control; ``H`` (history, updated in
-    place) as :data:`HISTORY`. ``ctl`` = [rtol, atol, h_max, h_min, safety, fac_min, fac_max].
+    place) as :data:`HISTORY`. ``ctl`` = [rtol, atol, h_max, h_min, safety, fac_min, fac_max, θ(0),
+    P_Q(0), P_3(0), round-off floor, snap, ω_max], ``shape0`` = r_j − r_0 at t = 0 (the magnitudes m
+    are those of the departures from the initial state).
 
     Returns (out, θ^k, status): the array of the last accepted step (as :func:`_var_step`), θ before it
     and 0, or 1 if the controller failed (a non-finite solution or a step below h_min: ``out`` is then
@@ -149,6 +166,8 @@ def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW,
     n = r.shape[0]
     rtol, atol, h_max, h_min = ctl[0], ctl[1], ctl[2], ctl[3]
     safety, fac_min, fac_max = ctl[4], ctl[5], ctl[6]
+    th0, pq0, p30 = ctl[7], ctl[8], ctl[9]
+    rf = ctl[10]
     o1 = 0
     o2 = 2 * n + 4
     io = 4 * n + 9
@@ -173,20 +192,20 @@ def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW,
     o_T = 5 + 2 * n
     o_x = o_T + n
     status = 0
+    rejected = False  # the step being tried follows a rejection: no growth when it is accepted
     out = np.empty(0)
     while True:
         rem = t_target - t
-        h = min(h_prop, h_max)
+        # equal steps to the sample time: the fewest k with rem / k <= SNAP·h_prop (SNAP < 1: a
+        # margin, so that a proposal that only just reaches the next longer step does not try it and
+        # fail), and with a step ratio <= OMEGA_MAX (zero-stability)
+        snap = ctl[11]
+        hp = min(h_prop, h_max / snap)
+        k = math.ceil(rem / (snap * hp) * (1.0 - 1e-12))
         if lev >= 1:
-            h = min(h, fac_max * h1)
-        clipped = False
-        land = h >= rem * (1.0 - 1e-12)
-        if land:
-            clipped = h > rem
-            h = rem
-        elif 2.0 * h > rem:
-            h = 0.5 * rem
-            clipped = True
+            k = max(k, math.ceil(rem / (ctl[12] * h1) * (1.0 - 1e-12)))
+        land = k <= 1
+        h = rem if land else rem / k
         order = 1 if lev == 0 else 2
         w = h / h1 if lev >= 1 else 1.0
         out = _var_step(rc, r1, Tc, th, th1, pq, pq1, p3, p31, xc, x1, order, h, w, co, SS, SW, kl,
@@ -197,6 +216,7 @@ def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW,
                 finite = False
         if not finite:
             n_rej += 1.0
+            rejected = True
             h_prop = 0.25 * h
             if h_prop < h_min:
                 status = 1
@@ -214,31 +234,40 @@ def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW,
             ce = Cc / (Cc + Pp)
             err = 0.0
             e = ce * abs(th_new - (L0 * th + L1 * th1 + L2 * th2))
-            err = max(err, e / (atol + rtol * max(g_th, abs(th_new))))
+            err = max(err, e / (atol + rtol * max(g_th, abs(th_new - th0)) + rf * abs(th_new)))
             e = ce * abs(out[3] - (L0 * pq + L1 * pq1 + L2 * pq2))
-            err = max(err, e / (atol + rtol * max(g_pq, abs(out[3]))))
+            err = max(err, e / (atol + rtol * max(g_pq, abs(out[3] - pq0)) + rf * abs(out[3])))
             e = ce * abs(out[4] - (L0 * p3 + L1 * p31 + L2 * p32))
-            err = max(err, e / (atol + rtol * max(g_p3, abs(out[4]))))
+            err = max(err, e / (atol + rtol * max(g_p3, abs(out[4] - p30)) + rf * abs(out[4])))
             # shape r_j - r_0: its magnitude first, then the estimate
             sh = g_sh
+            ln = 0.0
             for j in range(1, n):
                 for a in range(2):
-                    sh = max(sh, abs(out[5 + 2 * j + a] - out[5 + a]))
-            sc = atol + rtol * sh
+                    d = out[5 + 2 * j + a] - out[5 + a]
+                    sh = max(sh, abs(d - shape0[j, a]))
+                    ln = max(ln, abs(d))
+            sc = atol + rtol * sh + rf * ln
+            ss = 0.0  # root mean square over the nodes: the estimate of each node is noisy
             for j in range(1, n):
                 for a in range(2):
                     pj = L0 * rc[j, a] + L1 * r1[j, a] + L2 * r2[j, a]
                     p0 = L0 * rc[0, a] + L1 * r1[0, a] + L2 * r2[0, a]
-                    e = ce * abs((out[5 + 2 * j + a] - out[5 + a]) - (pj - p0))
-                    err = max(err, e / sc)
+                    e = ce * ((out[5 + 2 * j + a] - out[5 + a]) - (pj - p0))
+                    ss += e * e
+            err = max(err, math.sqrt(ss / (2 * (n - 1))) / sc)
             if err > 1.0:
                 n_rej += 1.0
+                rejected = True
                 h_prop = h * max(fac_min, safety * err ** (-1.0 / 3.0))
                 if h_prop < h_min:
                     status = 1
                     break
                 continue
             fac_next = fac_max if err == 0.0 else min(fac_max, safety * err ** (-1.0 / 3.0))
+            if rejected:
+                fac_next = min(fac_next, 1.0)
+                rejected = False
         # accepted: shift the levels
         r2[:, :] = r1
         x2[:] = x1
@@ -257,15 +286,14 @@ def _adaptive_advance(r, T, x, th, pq, p3, th1, H, t, t_target, ctl, co, SS, SW,
         h1 = h
         lev = min(lev + 1, 2)
         n_acc += 1.0
-        g_th = max(g_th, abs(th))
-        g_pq = max(g_pq, abs(pq))
-        g_p3 = max(g_p3, abs(p3))
+        g_th = max(g_th, abs(th - th0))
+        g_pq = max(g_pq, abs(pq - pq0))
+        g_p3 = max(g_p3, abs(p3 - p30))
         for j in range(1, n):
             for a in range(2):
-                g_sh = max(g_sh, abs(rc[j, a] - rc[0, a]))
+                g_sh = max(g_sh, abs(rc[j, a] - rc[0, a] - shape0[j, a]))
         if fac_next > 0.0:
-            hp = h * fac_next
-            h_prop = hp
+            h_prop = h * fac_next
         if land:
             t = t_target
             break
@@ -308,10 +336,17 @@ class BDF2AdaptiveStepper(BDF2Stepper):
 
     def __init__(self, params: Params, numerics: Numerics):
         self._stride = numerics.save_stride
-        self._ctl = np.array([numerics.rtol, numerics.atol, numerics.save_stride * numerics.dt,
-                              H_MIN_FRACTION * numerics.dt, SAFETY, FAC_MIN, FAC_MAX])
         # BDF2Stepper's set-up, then two calls of step(): compiles (or loads) the adaptive kernel
         super().__init__(params, numerics)
+
+    def _setup(self) -> None:
+        super()._setup()
+        nm = self.numerics
+        s0 = self.initial_state()
+        self._ctl = np.array([nm.rtol, nm.atol, nm.save_stride * nm.dt, H_MIN_FRACTION * nm.dt,
+                              SAFETY, FAC_MIN, FAC_MAX, s0.theta, s0.P_Q, s0.P_3, ROUND_FLOOR, SNAP,
+                              OMEGA_MAX])
+        self._shape0 = s0.r - s0.r[0]
 
     def _to(self, st: State, target: int) -> State:
         """The state at grid step ``target`` (> st.step), stepping under error control."""
@@ -323,7 +358,7 @@ class BDF2AdaptiveStepper(BDF2Stepper):
             H = st.history.copy()
         out, th_prev, status = _adaptive_advance(
             st.r, st.tension, st.x_p, st.theta, st.P_Q, st.P_3, st.theta_prev, H, st.t,
-            target * self.dt, self._ctl, self._co, self._SS, self._SW, self._kl, self._ext0,
+            target * self.dt, self._ctl, self._shape0, self._co, self._SS, self._SW, self._kl, self._ext0,
             self._lastrow, self._M, self._ext, self._b, self._rows, self._cols, self._work,
         )
         o_T = 5 + 2 * n

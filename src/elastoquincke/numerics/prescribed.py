@@ -270,6 +270,39 @@ class FastPrescribedStepper(PrescribedBaseStepper):
             theta_check=a,
         )
 
+    def advance(self, st: State, n_steps: int) -> tuple[State, int]:
+        """Up to ``n_steps`` steps in one compiled call (``prescribed_advance`` of
+        :mod:`._prescribed_kernels`: the motion and base rows of :meth:`step` evaluated in compiled
+        code, no Python objects per step).
+
+        Returns ``(state, n_done)``: the state after the last step taken and ``n_done``, which is
+        ``n_steps`` unless a step gave a non-finite r (the loop stops after that step and returns
+        its state). The numbers are those of ``n_done`` calls of :meth:`step` to round-off
+        (``tests/test_prescribed_result.py``).
+        """
+        from ._prescribed_kernels import prescribed_advance
+
+        n_steps = int(n_steps)
+        if n_steps < 1:
+            raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        cols, w = self._base_rows[0]
+        out, done = prescribed_advance(
+            st.r, st.step, n_steps, self.dt, self.delta, self.amplitude, self.sigma_i,
+            np.ascontiguousarray(cols, dtype=np.int64), np.ascontiguousarray(w, dtype=np.float64),
+            self._prm, self._SS, self._SW, self._bw, self._ext0, self._lastrow, self._kl_fast, self._M,
+            self._ext, self._work,
+        )
+        step = st.step + int(done)
+        t1 = step * self.dt
+        a, rate, J, _, U = self._motion(t1)
+        nu = self.n_unknowns
+        prev = st.theta if done == 1 else self.angle((step - 1) * self.dt)
+        return State(
+            t=t1, step=step, theta=a, theta_prev=prev, P_Q=float(out[3]), P_3=float(out[4]),
+            omega=rate, x_p=J, U=U, r=out[N_PARTICLE:nu].reshape(-1, 2), tension=out[nu:],
+            theta_check=a,
+        ), int(done)
+
     def base_stencil_values(self, st: State) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(r_s, r_ss, r_sss) at s = 0 from the one-sided second-order stencils."""
         return tuple(w @ st.r[cols] for cols, w in self._base_rows)
@@ -368,15 +401,22 @@ def run_prescribed(
 
     Returns
     -------
-    xarray.Dataset
-        Dimension ``t``; variables :data:`PRESCRIBED_VARIABLES` (``F_z``, ``torque_V``, …), attributes
-        ``delta``, ``amplitude``, ``sigma_i``, ``mu``, ``eps``, ``beta_p``, ``c``, ``n``, ``dt``,
-        ``t_end``, ``model="prescribed"``, ``frame``, ``status`` ("completed"/"blown_up"),
-        ``message`` and ``wall_time_s``; the final shape ``r(s, component)``.
+    elastoquincke.result.Result
+        The result type of every front door: ``status`` ("completed"/"blown_up"), ``message``,
+        ``state`` (the final :class:`~elastoquincke.numerics.state.State`), ``wall_time`` (seconds
+        stepping) and ``dataset``; :meth:`~elastoquincke.result.Result.summary` gives the amplitudes
+        and means over the last forcing period
+        (:func:`~elastoquincke.analysis.summary.summarize_prescribed`). The dataset has dimension
+        ``t``, variables :data:`PRESCRIBED_VARIABLES` (``F_z``, ``torque_V``, …), the final shape
+        ``r(s, component)`` and attributes ``delta``, ``amplitude``, ``sigma_i``, ``mu``, ``eps``,
+        ``beta_p``, ``c``, ``n``, ``dt``, ``t_end``, ``model="prescribed"``, ``frame``, ``status``,
+        ``message`` and ``wall_time_s``. (Before it returned that Dataset alone: use
+        ``run_prescribed(...).dataset``.)
     """
     import xarray as xr
 
     from .. import __version__
+    from ..result import Result
 
     delta, amplitude, sigma_i, params, numerics = _validate(
         delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_every)
@@ -388,22 +428,29 @@ def run_prescribed(
     times = [st.t]
     stride, n_steps = numerics.save_stride, numerics.n_steps
     status, message = "completed", f"reached t_end = {numerics.t_end:g} in {n_steps} steps"
+    advance = getattr(stepper, "advance", None)  # the compiled stepper: many steps per call
     t0 = time.perf_counter()
     while st.step < n_steps:
-        st = stepper.step(st)
-        if st.step % stride == 0 or st.step == n_steps:
-            if not np.isfinite(st.r).all():
-                status, message = "blown_up", f"the solution is no longer finite at t = {st.t:.6g}"
-                break
-            d = stepper.diagnostics(st)
-            if not d["inextensibility_error"] <= max_inextensibility_error:
-                status = "blown_up"
-                message = (f"inextensibility error {d['inextensibility_error']:.3g} > "
-                           f"{max_inextensibility_error:g} at t = {st.t:.6g}; reduce dt "
-                           f"(beta_p*dt = {params.beta_p * numerics.dt:.3g} should be <~ 0.5)")
-                break
-            rows.append([d[k] for k in names])
-            times.append(st.t)
+        # every step up to the next saved sample (or t_end); advance stops early only on a
+        # non-finite r, which the check below then reports
+        todo = min(stride - st.step % stride, n_steps - st.step)
+        if advance is not None:
+            st, _ = advance(st, todo)
+        else:
+            for _ in range(todo):
+                st = stepper.step(st)
+        if not np.isfinite(st.r).all():
+            status, message = "blown_up", f"the solution is no longer finite at t = {st.t:.6g}"
+            break
+        d = stepper.diagnostics(st)
+        if not d["inextensibility_error"] <= max_inextensibility_error:
+            status = "blown_up"
+            message = (f"inextensibility error {d['inextensibility_error']:.3g} > "
+                       f"{max_inextensibility_error:g} at t = {st.t:.6g}; reduce dt "
+                       f"(beta_p*dt = {params.beta_p * numerics.dt:.3g} should be <~ 0.5)")
+            break
+        rows.append([d[k] for k in names])
+        times.append(st.t)
     wall = time.perf_counter() - t0
     data = np.array(rows)
     vars_ = {
@@ -436,4 +483,5 @@ def run_prescribed(
         "s": ("s", stepper.grid.s, {"units": "1", "long_name": "arc length / L"}),
         "component": ("component", ["y", "z"]),
     }
-    return xr.Dataset(vars_, coords=coords, attrs=attrs)
+    ds = xr.Dataset(vars_, coords=coords, attrs=attrs)
+    return Result(dataset=ds, status=status, message=message, state=st, wall_time=wall)

@@ -7,7 +7,8 @@ standard library, so :mod:`elastoquincke.params` takes the allowed scheme names 
 the schemes (``--help``, validation) never loads compiled kernels.
 
 Model variants: ``"full"`` — the sphere with its planar filament (``Params(filament=True)``);
-``"particle"`` — the lone sphere (``Params(filament=False)``); see :func:`model_of`.
+``"particle"`` — the lone sphere (``Params(filament=False)``); ``"full3d"`` and ``"particle3d"`` — the
+same in three dimensions (``Params(motion="3d")``, :mod:`.three_d`); see :func:`model_of`.
 
 A new scheme is one module with a ``build(params, numerics, backend)`` function that returns a stepper
 (the interface is described in ``docs/architecture.md``), one :class:`SchemeInfo` entry below, and a
@@ -60,9 +61,10 @@ class SchemeInfo:
         try:
             target = self.builders[model]
         except KeyError:
+            have = [s.name for s in SCHEME_TABLE if model in s.builders]
             raise ValueError(
                 f"scheme {self.name!r} has no stepper for the model {model!r} "
-                f"(it has: {', '.join(self.builders)})"
+                f"(it has: {', '.join(self.builders)}); schemes with one: {', '.join(have) or 'none'}"
             ) from None
         module, _, attr = target.partition(":")
         return getattr(importlib.import_module(module), attr)
@@ -79,6 +81,12 @@ def _paper_hint(params: Params, dt: float) -> str | None:
     return None
 
 
+def _adaptive_hint(params: Params, dt: float) -> str:
+    """A blow-up under step-size control: the controller found no step that keeps the solution finite."""
+    return ("The step-size control of scheme 'bdf2-adaptive' could not keep the solution finite (or its "
+            "steps fell below 1e-6*dt): lower rtol (Numerics.rtol) or increase n.")
+
+
 _PKG = "elastoquincke.numerics"
 
 #: Every time scheme, in the order they are listed to users (the first is not implied to be the default;
@@ -91,18 +99,21 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build"},
     ),
     SchemeInfo(
+        name="paper",
+        order=1,
+        description="the paper's Appendix A scheme: backward Euler with the tension lagged",
+        builders={"full": f"{_PKG}.fast:build", "particle": f"{_PKG}.particle:build",
+                  "full3d": f"{_PKG}.three_d_fast:build", "particle3d": f"{_PKG}.three_d_fast:build",
+                  "full-rpy": f"{_PKG}.hydro_stepper:build"},
+        stability_hint=_paper_hint,
+    ),
+    SchemeInfo(
         name="bdf2-adaptive",
         order=2,
         description="bdf2 with error estimate and step-size control (Numerics.rtol, atol)",
         builders={"full": f"{_PKG}.bdf2_adaptive:build"},
+        stability_hint=_adaptive_hint,
         adaptive=True,
-    ),
-    SchemeInfo(
-        name="paper",
-        order=1,
-        description="the paper's Appendix A scheme: backward Euler with the tension lagged",
-        builders={"full": f"{_PKG}.fast:build", "particle": f"{_PKG}.particle:build"},
-        stability_hint=_paper_hint,
     ),
 )
 
@@ -123,8 +134,13 @@ def scheme_info(name: str) -> SchemeInfo:
 
 
 def model_of(params: Params) -> str:
-    """The model variant a parameter set describes: ``"full"`` or ``"particle"``."""
-    return "full" if params.filament else "particle"
+    """The model variant a parameter set describes: ``"full"`` or ``"particle"``, with the suffix
+    ``"3d"`` when ``params.motion == "3d"`` (``"full3d"``, ``"particle3d"``), and ``"-rpy"`` when
+    ``params.hydrodynamics == "rpy"`` (``"full-rpy"``, :mod:`.hydro_stepper`)."""
+    base = "full" if params.filament else "particle"
+    base = base + "3d" if getattr(params, "motion", "planar") == "3d" else base
+    hydro = getattr(params, "hydrodynamics", "local")
+    return base if hydro == "local" else f"{base}-{hydro}"
 
 
 def make_stepper(params: Params, numerics: Numerics, backend: str | None = None):
@@ -138,4 +154,9 @@ def make_stepper(params: Params, numerics: Numerics, backend: str | None = None)
     """
     if backend is not None and backend not in BACKENDS:
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)} or None, got {backend!r}")
-    return scheme_info(numerics.scheme).builder(model_of(params))(params, numerics, backend)
+    info = scheme_info(numerics.scheme)
+    if model_of(params) not in info.builders:
+        from ..params import check_compatible  # imported here: params imports this module
+
+        check_compatible(params, numerics)  # ParameterError naming what is implemented
+    return info.builder(model_of(params))(params, numerics, backend)

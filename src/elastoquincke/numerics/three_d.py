@@ -30,6 +30,9 @@ set by the electric torque alone.
 Rows are scaled as in the planar scheme (PDE rows by h⁴/|c|, k-th derivative rows by h^k). Unknown
 ordering [U_x, U_y, U_z, Ω_x, Ω_y, Ω_z, P_1, P_2, P_3, x_0, y_0, z_0, x_1, …]; the matrix is banded and
 solved with :func:`scipy.linalg.solve_banded` (the reference implementation: correctness first).
+
+The builder that picks the compiled or the reference stepper (:func:`~.three_d_fast.make_stepper_3d`,
+the registry's :func:`~.three_d_fast.build`) lives in :mod:`.three_d_fast`, above this module.
 """
 
 from __future__ import annotations
@@ -45,8 +48,7 @@ from ..physics import filament as fil
 from ..physics import quincke3d as q3
 from .fd import Grid
 
-__all__ = ["State3D", "ThreeDStepper", "ParticleStepper3D", "make_stepper_3d", "build", "N_PARTICLE_3D",
-           "BACKENDS_3D"]
+__all__ = ["State3D", "ThreeDStepper", "ParticleStepper3D", "record_3d", "N_PARTICLE_3D", "N_BASE_ROWS"]
 
 #: Particle unknowns ahead of the filament in the 3D coupled solve: U (3), Ω (3), P_b (3).
 N_PARTICLE_3D = 9
@@ -137,8 +139,8 @@ class State3D:
 def _check_numerics(numerics: Numerics) -> None:
     if numerics.scheme != "paper":
         raise ParameterError(
-            f"scheme (time scheme) must be 'paper' for the three-dimensional model (the only one it "
-            f"implements so far), got {numerics.scheme!r}"
+            f"motion='3d' is implemented for scheme='paper' only; pass scheme='paper' (got scheme="
+            f"{numerics.scheme!r})"
         )
 
 
@@ -160,11 +162,46 @@ def _check_ic(eps_P_out: float, phi0: float) -> tuple[float, float]:
     return out[0], out[1]
 
 
+def record_3d(stepper, st: State3D) -> dict:
+    """The saved sample of a 3D state (one value per time-series variable of the file).
+
+    Lab vectors by component: ``omega`` (= Ω_x, which is dθ/dt in the yz-plane), ``omega_y``,
+    ``omega_z``, ``omega_magnitude`` |Ω|; ``x_p``, ``y_p``, ``z_p``; ``U_x``, ``U_y``, ``U_z``; the lab
+    dipole ``P_x``, ``P_y``, ``P_z`` and its body components ``P_N``, ``P_Q``, ``P_3`` (eqs non-PN, non-PQ,
+    non-P3); the orientation ``e_p_x``, ``e_p_y``, ``e_p_z`` and the derived Euler angles ``theta``,
+    ``phi``, ``psi``; the torques' x components under their planar names (``torque_elastic`` …) and
+    their y, z components (``torque_elastic_y`` …); with the filament ``tension_base``,
+    ``inextensibility_error`` and ``clamp_error``. The names are :func:`elastoquincke.io.series_names`
+    of the model.
+    """
+    d = stepper.diagnostics(st)
+    out = {"t": st.t}
+    om = np.asarray(st.omega, dtype=float)
+    out.update(omega=float(om[0]), omega_y=float(om[1]), omega_z=float(om[2]),
+               omega_magnitude=float(np.linalg.norm(om)))
+    out.update(x_p=float(st.x_p[0]), y_p=float(st.x_p[1]), z_p=float(st.x_p[2]))
+    out.update(U_x=float(st.U[0]), U_y=float(st.U[1]), U_z=float(st.U[2]))
+    P_lab = st.P_lab
+    out.update(P_x=float(P_lab[0]), P_y=float(P_lab[1]), P_z=float(P_lab[2]))
+    out.update(P_N=float(st.P[0]), P_Q=float(st.P[1]), P_3=float(st.P[2]))
+    ep = st.e_p
+    out.update(e_p_x=float(ep[0]), e_p_y=float(ep[1]), e_p_z=float(ep[2]))
+    th, ph, ps = st.euler_angles()
+    out.update(theta=float(th), phi=float(ph), psi=float(ps))
+    for name in ("torque_elastic", "torque_electric", "torque_hydro"):
+        v = np.asarray(d[name], dtype=float)
+        out[name], out[f"{name}_y"], out[f"{name}_z"] = float(v[0]), float(v[1]), float(v[2])
+    for name in ("tension_base", "inextensibility_error", "clamp_error"):
+        if name in d:
+            out[name] = float(d[name])
+    return out
+
+
 class ParticleStepper3D:
     """A lone Quincke sphere in 3D (no filament): the torque balance and body-frame dipole equations of
     :class:`ThreeDStepper`, 6 unknowns [Ω (3), P_b (3)] per step."""
 
-    model = "particle"
+    model = "particle3d"
     motion = "3d"
 
     def __init__(self, params: Params, numerics: Numerics, *, eps_P_out: float = 0.0, phi0: float = 0.0):
@@ -211,6 +248,10 @@ class ParticleStepper3D:
             q_check=qc,
         )
 
+    def record(self, st: State3D) -> dict:
+        """The saved sample of ``st`` (:func:`record_3d`)."""
+        return record_3d(self, st)
+
     def diagnostics(self, st: State3D) -> dict:
         """Torques on the sphere (3-vectors, at Ř as in the step's torque balance) and their residual."""
         p = self.params
@@ -226,19 +267,31 @@ class ThreeDStepper:
     NumPy/SciPy reference implementation (banded matrix assembled with NumPy, solved by
     :func:`scipy.linalg.solve_banded`). Interface as the planar steppers: ``initial_state()``,
     ``step(state)``, ``diagnostics(state)``, attributes ``params``, ``numerics``, ``dt``, ``grid``,
-    ``model = "full"``, ``motion = "3d"``.
+    ``model = "full3d"`` (the registry's model variant, :func:`~.registry.model_of`), ``motion = "3d"``,
+    and :meth:`record` (the saved sample of a state, :func:`record_3d`).
 
     ``axial_drag=True`` adds the filament's rotational drag about its own centreline, transmitted to
-    the sphere by a twist-rigid filament, in its straight-filament form −γ (ě_p·Ω) ě_p with
-    γ = μ̄ε²/2 (:func:`~..physics.quincke3d.axial_drag_coefficient`), to the torque balance; off by
-    default (the no-twist model).
+    the sphere by a twist-rigid filament, in its straight-filament form −γ (ť·Ω) ť (ť the clamped
+    tangent, −ě_p for the radial clamp) with γ = μ̄ε²/2
+    (:func:`~..physics.quincke3d.axial_drag_coefficient`), to the torque balance; off by default (the
+    no-twist model).
 
-    Initial condition: straight filament along −e_p, the orientation the planar θ₀ (``numerics.theta0``,
-    tilt about e_x) followed by a rotation ``phi0`` about the field axis; dipole
+    Clamp geometry (``params.clamp_angle``, ``params.clamp_tangent_angle``,
+    :func:`~..physics.quincke3d.clamp_geometry`): base point b and tangent t fixed in the body frame.
+    The base rows read r(0) = x_p^{k+1} + α r_s^{k+1}(0) + δb^k + Δt Ω^{k+1} × δb^k and
+    r_s^{k+1}(0) = t^k + Δt Ω^{k+1} × t^k (together r(0) = x_p + b linearised, r_t(0) = U + Ω × b);
+    the torque balance takes the moment of the base force about the centre at the actual base,
+    Γ = ť × (r_ss − α r_sss) + δb̌ × (T₀ ť − r_sss); the tension flux uses the base velocity
+    U^k + Ω^k × δb^k. With δb = 0 (radial clamp, the default) these terms are not assembled and the
+    scheme is the one above, number for number.
+
+    Initial condition: straight filament along t from the base b (along −e_p from −α e_p by default),
+    the orientation the planar θ₀ (``numerics.theta0``, tilt about e_x) followed by a rotation ``phi0``
+    about the field axis; dipole
     :func:`~..physics.quincke3d.initial_dipole` with ``numerics.eps_P`` and ``eps_P_out``.
     """
 
-    model = "full"
+    model = "full3d"
     motion = "3d"
 
     def __init__(self, params: Params, numerics: Numerics, *, eps_P_out: float = 0.0, phi0: float = 0.0,
@@ -254,6 +307,11 @@ class ThreeDStepper:
         self.axial_drag = axial_drag
         #: γ of the optional axial drag torque −γ (e_p·Ω) e_p (0 when off; :attr:`axial_drag`)
         self.gamma_axial = q3.axial_drag_coefficient(params) if axial_drag else 0.0
+        #: the clamp in body components: base point b, base tangent t, δb = b − α t
+        #: (:func:`~..physics.quincke3d.clamp_geometry`; the paper's radial clamp: b = −α e_3, t = −e_3)
+        self.clamp_b, self.clamp_t, self.clamp_db = q3.clamp_geometry(params)
+        #: True when the filament's line misses the centre (δb ≠ 0): the extra base terms are assembled
+        self.clamp_offset = bool(np.any(self.clamp_db != 0.0))
         self._setup()
 
     # ---- set-up -----------------------------------------------------------------------------------
@@ -315,10 +373,17 @@ class ThreeDStepper:
         cols, w = g.row(g.d1, 0)
         for cc, ww in zip(cols, w):
             ab[2 - cc, cc] = ww * h
-        b[0] = h * fil.tension_base_flux(r_s[0], r_ss[0], r_sss[0], st.U, p.mu, p.c)
+        b[0] = h * fil.tension_base_flux(r_s[0], r_ss[0], r_sss[0], self._base_velocity(st), p.mu, p.c)
         ab[2, n - 1] = 1.0
         b[n - 1] = 0.0
         return solve_banded((1, 2), ab, b, check_finite=False)
+
+    def _base_velocity(self, st: State3D) -> np.ndarray:
+        """The base velocity of the tension flux condition, lagged: U^k, plus Ω^k × δb^k for an
+        off-centre clamp (r_t(0) = U + Ω × b, whose part Ω × α r_s has no component along r_s(0))."""
+        if not self.clamp_offset:
+            return st.U
+        return st.U + np.cross(st.omega, st.R @ self.clamp_db)
 
     def _extrapolated(self, st: State3D) -> np.ndarray:
         """Ř as a quaternion: q^k ⊗ (q^{k−1})* ⊗ q^k (in the plane θ̌ = 2θ^k − θ^{k−1})."""
@@ -331,8 +396,8 @@ class ThreeDStepper:
         E = q3.field_vector(p)
         SE = q3.skew(E)
         Rk, Rc = q3.rotation_matrix(st.q), q3.rotation_matrix(qc)
-        ep = Rk[:, 2]
-        tc = -Rc[:, 2]
+        ep = -(Rk @ self.clamp_t)  # minus the clamped tangent at step k (e_p^k for the radial clamp)
+        tc = Rc @ self.clamp_t  # ť (−Ř e_z for the radial clamp)
         M = np.zeros((N_BASE_ROWS, self._base_cols))
         rhs = np.zeros(N_BASE_ROWS)
         I3 = np.eye(3)
@@ -343,8 +408,7 @@ class ThreeDStepper:
         rhs[0:3] = st.P - k * k * eta * dt * (Rk.T @ E)
         # rows 3..5: torque balance (eq. num_torque_free_dis), times h³
         s3 = h**3
-        ec = Rc[:, 2]
-        M[3:6, 3:6] = s3 * (eta * I3 + self.gamma_axial * np.outer(ec, ec))
+        M[3:6, 3:6] = s3 * (eta * I3 + self.gamma_axial * np.outer(tc, tc))
         M[3:6, 6:9] = s3 * (SE @ Rc)
         wt = (self._dense_row(self._d2_0) - al * self._dense_row(self._d3_0)) * s3
         M[3:6, 9:] = -q3.skew(tc) @ node(wt)
@@ -363,6 +427,15 @@ class ThreeDStepper:
         M[12:15, 3:6] = -dt * h * q3.skew(ep)
         M[12:15, 9:] = node(self._dense_row(self._d1_0) * h)
         rhs[12:15] = -ep * h
+        if self.clamp_offset:
+            # off-centre clamp, b = α r_s(0) + δb: the torque gains δb̌ × (T₀ ť − r_sss) (the moment of
+            # the base force about the centre), the base position r(0) = x_p + b^{k+1} gains
+            # δb^k + Δt Ω × δb^k
+            dbk, dbc = Rk @ self.clamp_db, Rc @ self.clamp_db
+            M[3:6, 9:] += q3.skew(dbc) @ node(self._dense_row(self._d3_0) * s3)
+            rhs[3:6] += s3 * T0 * np.cross(dbc, tc)
+            M[9:12, 3:6] += dt * sb * q3.skew(dbk)
+            rhs[9:12] += dbk * sb
         return M, rhs
 
     def _end_block(self) -> np.ndarray:
@@ -434,17 +507,24 @@ class ThreeDStepper:
 
     # ---- initial state and diagnostics ------------------------------------------------------------
     def initial_state(self) -> State3D:
-        """Straight filament along −e_p clamped at the sphere surface; dipole of eq. bp_perturb (+ ε_out)."""
+        """Straight filament r(s) = b + s t clamped at the sphere surface (−(α + s) e_p for the radial
+        clamp); dipole of eq. bp_perturb (+ ε_out)."""
         p, nm = self.params, self.numerics
         qq = _initial_orientation(nm.theta0, self.phi0)
         P = q3.initial_dipole(p, qq, nm.eps_P, self.eps_P_out)
-        ep = q3.orientation(qq)
-        r = -(p.alpha + self.grid.s)[:, None] * ep[None, :]
-        om = q3.electric_torque(p, q3.rotation_matrix(qq) @ P) / p.eta  # reported only
+        Rq = q3.rotation_matrix(qq)
+        r = (p.alpha + self.grid.s)[:, None] * (Rq @ self.clamp_t)[None, :]  # −(α + s) e_p: radial clamp
+        if self.clamp_offset:
+            r = r + (Rq @ self.clamp_db)[None, :]  # r(s) = b + s t
+        om = q3.electric_torque(p, Rq @ P) / p.eta  # reported only
         return State3D(
             t=0.0, step=0, q=qq, q_prev=qq.copy(), P=P, omega=om,
             r=r, tension=np.zeros(self.grid.n), q_check=qq.copy(),
         )
+
+    def record(self, st: State3D) -> dict:
+        """The saved sample of ``st`` (:func:`record_3d`)."""
+        return record_3d(self, st)
 
     def diagnostics(self, st: State3D) -> dict:
         """Torques (3-vectors, evaluated as in the discrete torque balance of the step that produced
@@ -456,10 +536,14 @@ class ThreeDStepper:
         r_s = g.d1.apply(r)
         r_ss0 = g.d2.weights[0] @ r[g.d2.start[0] : g.d2.start[0] + g.d2.width]
         r_sss0 = g.d3.weights[0] @ r[g.d3.start[0] : g.d3.start[0] + g.d3.width]
-        el = q3.elastic_torque(-Rc[:, 2], r_ss0, r_sss0, p.alpha)
+        tc = Rc @ self.clamp_t
+        if self.clamp_offset:
+            el = q3.elastic_torque_about_centre(tc, r_ss0, r_sss0, p.alpha, Rc @ self.clamp_db,
+                                                float(st.tension[0]))
+        else:
+            el = q3.elastic_torque(tc, r_ss0, r_sss0, p.alpha)
         ele = q3.electric_torque(p, Rc @ st.P)
-        ec = Rc[:, 2]
-        hyd = -p.eta * st.omega - self.gamma_axial * (ec @ st.omega) * ec
+        hyd = -p.eta * st.omega - self.gamma_axial * (tc @ st.omega) * tc
         return {
             "torque_elastic": el,
             "torque_electric": ele,
@@ -467,54 +551,5 @@ class ThreeDStepper:
             "torque_residual": float(np.max(np.abs(el + ele + hyd))),
             "tension_base": float(st.tension[0]),
             "inextensibility_error": float(np.max(np.abs(np.linalg.norm(r_s, axis=1) - 1.0))),
-            "clamp_error": float(np.linalg.norm(r_s[0] + st.e_p)),
+            "clamp_error": float(np.linalg.norm(r_s[0] - st.R @ self.clamp_t)),
         }
-
-
-#: ``"numba"`` (compiled, :mod:`.three_d_fast`; the default) or ``"numpy"`` (:class:`ThreeDStepper`).
-BACKENDS_3D = ("numba", "numpy")
-
-
-def make_stepper_3d(params: Params, numerics: Numerics, *, eps_P_out: float = 0.0, phi0: float = 0.0,
-                    axial_drag: bool = False, backend: str | None = None):
-    """The 3D stepper for a parameter set.
-
-    :class:`ParticleStepper3D` when ``params.filament`` is False; else, with ``backend`` None or
-    ``"numba"``, :class:`~.three_d_fast.FastThreeDStepper` (compiled; the reference
-    :class:`ThreeDStepper` with a one-time warning on the ``elastoquincke.numerics`` logger when the
-    kernels cannot be used), with ``"numpy"`` the reference. Both give the same trajectory to
-    round-off. ``numerics.scheme`` must be ``"paper"`` (the only scheme in 3D so far). ``axial_drag``:
-    see :class:`ThreeDStepper` (no effect without the filament).
-    """
-    if backend is not None and backend not in BACKENDS_3D:
-        raise ParameterError(f"backend must be one of {', '.join(BACKENDS_3D)} or None, got {backend!r}")
-    _check_numerics(numerics)
-    _check_ic(eps_P_out, phi0)
-    if not params.filament:
-        return ParticleStepper3D(params, numerics, eps_P_out=eps_P_out, phi0=phi0)
-    if backend != "numpy":
-        from . import three_d_fast
-
-        if three_d_fast.load_kernels() is not None:
-            try:
-                return three_d_fast.FastThreeDStepper(params, numerics, eps_P_out=eps_P_out, phi0=phi0,
-                                                      axial_drag=axial_drag)
-            except ValueError as exc:  # set-up failure for this grid: keep running, say why once
-                from ._jit import warn_once
-
-                warn_once("fast-setup-3d", f"elastoquincke: the compiled 3D stepper could not be set up "
-                          f"({exc}); using the NumPy/SciPy reference ThreeDStepper.")
-    return ThreeDStepper(params, numerics, eps_P_out=eps_P_out, phi0=phi0, axial_drag=axial_drag)
-
-
-def build(params: Params, numerics: Numerics, backend: str | None = None):
-    """Registry builder (``function(params, numerics, backend)``, see :mod:`.registry`) of the 3D model.
-
-    The out-of-plane perturbation and the rotation about the field axis are read from
-    ``numerics.eps_P_out`` and ``numerics.phi0``, the axial drag from ``params.axial_drag``, once the
-    parameter objects have those fields (0 / False until then).
-    """
-    return make_stepper_3d(
-        params, numerics, eps_P_out=getattr(numerics, "eps_P_out", 0.0), phi0=getattr(numerics, "phi0", 0.0),
-        axial_drag=getattr(params, "axial_drag", False), backend=backend,
-    )

@@ -6,8 +6,10 @@ into row-band storage, banded elimination with threshold pivoting that follows t
 (:func:`.banded.band_solve`), and the quaternion update. The trajectory agrees with the reference to
 round-off (``tests/test_three_d.py``).
 
-:func:`.three_d.make_stepper_3d` picks it (or the reference, with a one-time warning when the kernels
-cannot be compiled).
+:func:`make_stepper_3d` picks it (or the reference, with a one-time warning when the kernels cannot
+be compiled); :func:`build` is the registry's builder of the 3D model variants ``"full3d"`` and
+``"particle3d"`` (:func:`~.registry.make_stepper` with ``Params(motion="3d")``). Both live here, above
+:mod:`.three_d`, so that the reference module never imports the compiled one.
 """
 
 from __future__ import annotations
@@ -16,13 +18,21 @@ import importlib
 
 import numpy as np
 
-from ..params import Numerics, Params
+from ..params import Numerics, ParameterError, Params
 from ..physics import quincke3d as q3
 from ._jit import warn_once
 from .banded import pattern_extents
-from .three_d import N_BASE_ROWS, N_PARTICLE_3D, State3D, ThreeDStepper
+from .three_d import (
+    N_BASE_ROWS,
+    N_PARTICLE_3D,
+    ParticleStepper3D,
+    State3D,
+    ThreeDStepper,
+    _check_ic,
+    _check_numerics,
+)
 
-__all__ = ["FastThreeDStepper", "load_kernels", "BACKENDS_3D"]
+__all__ = ["FastThreeDStepper", "load_kernels", "BACKENDS_3D", "make_stepper_3d", "build"]
 
 #: Pivoting threshold of the coupled solve, as for the planar compiled stepper (:mod:`.fast`).
 PIVOT_TAU = 0.1
@@ -121,7 +131,8 @@ class FastThreeDStepper(ThreeDStepper):
         self._bw = bw
         self._prm = np.array(
             [h, self.dt, p.mu, p.c, p.beta_p, p.kappa, p.eta, p.E, al, -p.translational_drag * s3,
-             sb, self.scale_pde, PIVOT_TAU, self.gamma_axial]
+             sb, self.scale_pde, PIVOT_TAU, self.gamma_axial, *self.clamp_t, *self.clamp_db,
+             1.0 if self.clamp_offset else 0.0]
         )
         rows, cols = self._fast_pattern()
         kl, ku, ext0, lastrow = pattern_extents(rows, cols, nu)
@@ -156,7 +167,7 @@ class FastThreeDStepper(ThreeDStepper):
         for i in range(3):
             for r, cs in (
                 (i, [3, 4, 6 + i]),
-                (3 + i, np.concatenate([[i], node_cols(i)])),
+                (3 + i, np.concatenate([[i, 3, 4, 5] if self.clamp_offset else [i], node_cols(i)])),
                 (6 + i, np.concatenate([[3, 4, 5], node_cols(i)])),
                 (9 + i, np.concatenate([[i], node_cols(i)])),
                 (12 + i, np.concatenate([[3, 4, 5, 6, 7, 8], 9 + np.arange(15)])),
@@ -174,7 +185,7 @@ class FastThreeDStepper(ThreeDStepper):
     def step(self, st: State3D) -> State3D:
         """Advance one time step (the scheme of :class:`~.three_d.ThreeDStepper`, compiled)."""
         out = self._k.three_d_step(
-            st.r, st.U, st.x_p, st.q, st.q_prev, st.P, self._prm, self._SS, self._SW, self._bw,
+            st.r, st.U, st.omega, st.x_p, st.q, st.q_prev, st.P, self._prm, self._SS, self._SW, self._bw,
             self._ext0, self._lastrow, self._kl_fast, self._M, self._ext, self._work, self._R,
         )
         nu, n = self.n_unknowns, self.grid.n
@@ -197,10 +208,13 @@ class FastThreeDStepper(ThreeDStepper):
         """As :meth:`ThreeDStepper.diagnostics`, the filament pass compiled."""
         p = self.params
         Rc = q3.rotation_matrix(st.q_check)
-        el, err = self._k.three_d_diagnostics(st.r, self._SS, self._SW, -Rc[:, 2], p.alpha)
+        tc = Rc @ self.clamp_t
+        el, err = self._k.three_d_diagnostics(st.r, self._SS, self._SW, tc, p.alpha)
+        if self.clamp_offset:  # + δb̌ × (T₀ ť − r_sss) (q3.elastic_torque_about_centre)
+            r_sss0 = self._SW[2, 0, :5] @ st.r[self._SS[2, 0] : self._SS[2, 0] + 5]
+            el = el + np.cross(Rc @ self.clamp_db, float(st.tension[0]) * tc - r_sss0)
         ele = q3.electric_torque(p, Rc @ st.P)
-        ec = Rc[:, 2]
-        hyd = -p.eta * st.omega - self.gamma_axial * (ec @ st.omega) * ec
+        hyd = -p.eta * st.omega - self.gamma_axial * (tc @ st.omega) * tc
         r_s0 = self._SW[0, 0, :3] @ st.r[self._SS[0, 0] : self._SS[0, 0] + 3]
         return {
             "torque_elastic": el,
@@ -209,5 +223,47 @@ class FastThreeDStepper(ThreeDStepper):
             "torque_residual": float(np.max(np.abs(el + ele + hyd))),
             "tension_base": float(st.tension[0]),
             "inextensibility_error": float(err),
-            "clamp_error": float(np.linalg.norm(r_s0 + st.e_p)),
+            "clamp_error": float(np.linalg.norm(r_s0 - st.R @ self.clamp_t)),
         }
+
+
+def make_stepper_3d(params: Params, numerics: Numerics, *, eps_P_out: float = 0.0, phi0: float = 0.0,
+                    axial_drag: bool = False, backend: str | None = None):
+    """The 3D stepper for a parameter set.
+
+    :class:`~.three_d.ParticleStepper3D` when ``params.filament`` is False; else, with ``backend`` None
+    or ``"numba"``, :class:`FastThreeDStepper` (compiled; the reference
+    :class:`~.three_d.ThreeDStepper` with a one-time warning on the ``elastoquincke.numerics`` logger
+    when the kernels cannot be used), with ``"numpy"`` the reference. Both give the same trajectory to
+    round-off. ``numerics.scheme`` must be ``"paper"`` (the only scheme in 3D so far). ``axial_drag``:
+    see :class:`~.three_d.ThreeDStepper` (no effect without the filament).
+    """
+    if backend is not None and backend not in BACKENDS_3D:
+        raise ParameterError(f"backend must be one of {', '.join(BACKENDS_3D)} or None, got {backend!r}")
+    _check_numerics(numerics)
+    _check_ic(eps_P_out, phi0)
+    if not params.filament:
+        return ParticleStepper3D(params, numerics, eps_P_out=eps_P_out, phi0=phi0)
+    if backend != "numpy" and load_kernels() is not None:
+        try:
+            return FastThreeDStepper(params, numerics, eps_P_out=eps_P_out, phi0=phi0, axial_drag=axial_drag)
+        except ValueError as exc:  # set-up failure for this grid: keep running, say why once
+            warn_once("fast-setup-3d", f"elastoquincke: the compiled 3D stepper could not be set up "
+                      f"({exc}); using the NumPy/SciPy reference ThreeDStepper.")
+    return ThreeDStepper(params, numerics, eps_P_out=eps_P_out, phi0=phi0, axial_drag=axial_drag)
+
+
+def build(params: Params, numerics: Numerics, backend: str | None = None):
+    """Registry builder (``function(params, numerics, backend)``, :mod:`.registry`) of the 3D model.
+
+    The out-of-plane perturbation and the rotation about the field axis are ``numerics.eps_P_out`` and
+    ``numerics.phi0``, the axial drag ``params.axial_drag``. ``numerics.stop="decided"`` is refused: the
+    stop rule classifies the planar Ω(t) only.
+    """
+    if numerics.stop != "t_end":
+        raise ParameterError(
+            f"stop={numerics.stop!r} is implemented for motion='planar' only (the stop-when-decided rule "
+            "classifies the planar rotation rate); use stop='t_end' with motion='3d'"
+        )
+    return make_stepper_3d(params, numerics, eps_P_out=numerics.eps_P_out, phi0=numerics.phi0,
+                           axial_drag=params.axial_drag, backend=backend)

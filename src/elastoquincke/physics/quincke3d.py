@@ -54,6 +54,8 @@ __all__ = [
     "elastic_torque",
     "lone_sphere_rate",
     "axial_drag_coefficient",
+    "clamp_geometry",
+    "elastic_torque_about_centre",
 ]
 
 
@@ -240,3 +242,31 @@ def axial_drag_coefficient(params: Params) -> float:
     """γ = μ̄ε²/2: the rotational drag 4πμa² per unit length of the filament about its own axis, over
     its length, in the units of η̄ = α³μ̄ (8πμA³): γ/η̄ = ε²/(2α³) (1.9e-3 for ε = 0.01, α = 0.3)."""
     return 0.5 * params.mu * params.eps**2
+
+
+def clamp_geometry(params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Body components (b, t, δb) of the clamp (``Params.clamp_angle`` β, ``clamp_tangent_angle`` χ).
+
+    b = α(sin β e_2 − cos β e_3) is the base point relative to the centre, t = sin χ e_2 − cos χ e_3
+    the clamped base tangent, δb = b − α t the part of b that the paper's radial form α r_s(0) misses
+    (exactly 0 for the default β = χ = 0, b = −α e_p, t = −e_p: eqs nonbrs_s0, num_bc_s0_1). The
+    filament's line passes at the distance |b × t| = α|sin(β − χ)| from the centre.
+    """
+    be, ch, al = params.clamp_angle, params.clamp_tangent_angle, params.alpha
+    b = np.array([0.0, al * math.sin(be), -al * math.cos(be)])
+    t = np.array([0.0, math.sin(ch), -math.cos(ch)])
+    return b, t, b - al * t
+
+
+def elastic_torque_about_centre(tangent0, r_ss0, r_sss0, alpha: float, db, tension0: float) -> np.ndarray:
+    """Torque of the filament on the sphere about its centre for a general clamp, 3-vector.
+
+    The bending moment r_s × r_ss plus the moment b × F of the base force F = −r_sss + T r_s
+    (eq. non_elastic_force) at the base point b = α r_s + δb: with r_s(0) = t (the clamp),
+    Γ = t × (r_ss − α r_sss) + δb × (T t − r_sss). For δb = 0 it is eq. non_elastic_torque
+    (:func:`elastic_torque`); otherwise Γ has a component along the filament's axis, and no rotation
+    of the sphere is free of the filament.
+    """
+    t = np.asarray(tangent0)
+    return elastic_torque(t, r_ss0, r_sss0, alpha) + np.cross(
+        np.asarray(db), tension0 * t - np.asarray(r_sss0))

@@ -35,6 +35,17 @@ MINIMAL_NUMERIC_NAMES: tuple[str, ...] = ("t_end", "save_every", "eps_P", "theta
 #: accepted as values or axes of minimal sweeps and part of their keys.
 INTEGRATOR_NAMES: tuple[str, ...] = ("method", "rtol", "atol", "max_step")
 
+#: Integrator settings that are not also fields of ``Numerics`` (the columns a minimal sweep adds).
+INTEGRATOR_ONLY_NAMES: tuple[str, ...] = tuple(k for k in INTEGRATOR_NAMES if k not in NUMERIC_NAMES)
+
+
+def allowed_names(model: str = "full") -> tuple[str, ...]:
+    """The parameter names a point of ``model`` accepts, each once: :data:`AXIS_NAMES`, and for the
+    minimal model also its integrator settings (``rtol``/``atol`` of a minimal point are those of
+    :class:`~elastoquincke.minimal.MinimalNumerics`, not the full model's step-size control)."""
+    return AXIS_NAMES + (INTEGRATOR_ONLY_NAMES if model == "minimal" else ())
+
+
 #: ``full``: :func:`elastoquincke.simulate` (sphere + filament, or a lone sphere with
 #: ``filament=False``); ``minimal``: the two-rod model of §5 (:func:`elastoquincke.minimal.simulate_minimal`).
 MODELS = ("full", "minimal")
@@ -89,8 +100,15 @@ _TEXT_FIELDS: frozenset[str] = frozenset(
 )
 
 
+#: Parameters whose values are true/false (``filament``, and any flag added later).
+_BOOL_FIELDS: frozenset[str] = frozenset(
+    f.name for cls in (Params, Numerics) for f in dataclasses.fields(cls) if isinstance(f.default, bool)
+) | {"filament"}
+
+
 def _canon(name: str, value: Any) -> Any:
-    """A canonical value of parameter ``name``: int ``n``, bool ``filament``, str ``scheme`` (and every
+    """A canonical value of parameter ``name``: int ``n``, bool ``filament`` (and every other
+    true/false field), str ``scheme`` (and every
     other word-valued field), and
     floats rounded to 12 significant digits (so that a range 0.1:0.5:0.1 gives 0.3, not
     0.30000000000000004, and the same point always has the same key)."""
@@ -99,14 +117,14 @@ def _canon(name: str, value: Any) -> Any:
         if not v.is_integer():
             raise ParameterError(f"n (grid points on the filament) must be an integer, got {value!r}")
         return int(v)
-    if name == "filament":
+    if name in _BOOL_FIELDS:
         if isinstance(value, str):
             low = value.strip().lower()
             if low in ("1", "true", "yes"):
                 return True
             if low in ("0", "false", "no"):
                 return False
-            raise ParameterError(f"filament must be true or false, got {value!r}")
+            raise ParameterError(f"{name} must be true or false, got {value!r}")
         return bool(value)
     if name in _TEXT_FIELDS:
         return str(value)
@@ -180,7 +198,7 @@ def point_key(params: Params, numerics: Numerics, model: str = "full", integrato
             integrator = MinimalNumerics()
         nm = numerics.to_dict()
         values = {
-            **params.to_dict(),
+            **_keyed(params),  # fields added to Params later enter only when not the default
             **{k: nm[k] for k in MINIMAL_NUMERIC_NAMES},
             **{k: getattr(integrator, k) for k in INTEGRATOR_NAMES},
             "model": model,
@@ -235,7 +253,7 @@ class Point:
     def from_values(cls, values: Mapping[str, Any], model: str = "full") -> Point:
         """Build from a flat mapping of parameter names (``E``, ``mu``, ``dt``, …) to values; with
         ``model="minimal"`` also ``method``, ``rtol``, ``atol``, ``max_step``."""
-        allowed = AXIS_NAMES + (INTEGRATOR_NAMES if model == "minimal" else ())
+        allowed = allowed_names(model)
         unknown = sorted(set(values) - set(allowed))
         if unknown:
             raise ParameterError(
@@ -245,7 +263,9 @@ class Point:
         if missing:
             raise ParameterError("missing " + ", ".join(missing) + " (give a value, a list or a range)")
         p = {k: _canon(k, v) for k, v in values.items() if k in PARAM_NAMES and v is not None}
-        n = {k: _canon(k, v) for k, v in values.items() if k in NUMERIC_NAMES and v is not None}
+        own = INTEGRATOR_NAMES if model == "minimal" else ()  # the integrator's, not the full model's
+        n = {k: _canon(k, v) for k, v in values.items()
+             if k in NUMERIC_NAMES and k not in own and v is not None}
         integ = None
         if model == "minimal":
             from ..minimal.numerics import MinimalNumerics
@@ -294,7 +314,7 @@ def grid(
     ``dt``, ``t_end`` …), the last varying fastest; duplicate points are dropped. Every point is
     validated (``ParameterError`` names the parameter).
     """
-    allowed = AXIS_NAMES + (INTEGRATOR_NAMES if model == "minimal" else ())
+    allowed = allowed_names(model)
     unknown = sorted((set(axes) | set(base or {})) - set(allowed))
     if unknown:
         raise ParameterError(f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}")

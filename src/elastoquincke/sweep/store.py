@@ -21,6 +21,7 @@ from .._files import atomic_write_text as _atomic_write_text
 from .._json import json_safe as _json_safe
 from .._version import __version__
 from .points import (
+    _BOOL_FIELDS,
     AXIS_NAMES,
     DEFAULT_SERIES_SAMPLES,
     SERIES_VARIABLES,
@@ -165,7 +166,7 @@ def read_point_row(path: str | os.PathLike) -> dict[str, Any]:
     for k in AXIS_NAMES:
         if k in attrs:
             v = attrs[k]
-            row[k] = bool(v) if k == "filament" else (int(v) if k == "n" else v)
+            row[k] = bool(v) if k in _BOOL_FIELDS else (int(v) if k == "n" else v)
     row["model"] = attrs.get("model", "full")
     summary = _parse_summary(attrs.get("summary", "{}"))
     for k in SUMMARY_COLUMNS:

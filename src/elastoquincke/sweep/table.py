@@ -12,9 +12,10 @@ from typing import Any
 
 from .._version import __version__
 from .points import (
+    _BOOL_FIELDS,
     _TEXT_FIELDS,
     AXIS_NAMES,
-    INTEGRATOR_NAMES,
+    INTEGRATOR_ONLY_NAMES,
     STATUS_COLUMNS,
     SUMMARY_COLUMNS,
     TABLE_COLUMNS,
@@ -50,8 +51,9 @@ def _pending_row(point: Point) -> dict[str, Any]:
 
 def build_table(points: Sequence[Point], rows: Mapping[str, Mapping[str, Any]]):
     """A :class:`pandas.DataFrame` with one row per point (in order) and :data:`TABLE_COLUMNS`; a
-    sweep of the minimal model also has the integrator columns ``method``, ``rtol``, ``atol``,
-    ``max_step`` after the parameters."""
+    sweep of the minimal model also has the integrator columns that are not fields of ``Numerics``
+    (:data:`~.points.INTEGRATOR_ONLY_NAMES`: ``method``, ``max_step``) after the parameters; its
+    ``rtol``, ``atol`` columns hold the integrator's tolerances."""
     import pandas as pd
 
     records = []
@@ -67,7 +69,7 @@ def build_table(points: Sequence[Point], rows: Mapping[str, Mapping[str, Any]]):
     columns = list(TABLE_COLUMNS)
     if any(p.model == "minimal" for p in points):
         i = len(AXIS_NAMES)
-        columns = columns[:i] + list(INTEGRATOR_NAMES) + columns[i:]
+        columns = columns[:i] + list(INTEGRATOR_ONLY_NAMES) + columns[i:]
     return pd.DataFrame.from_records(records, columns=columns)
 
 
@@ -87,8 +89,10 @@ def write_table(
     df = table.copy()
     for c in _TEXT_COLUMNS:
         if c in df:
-            df[c] = df[c].fillna("").astype(str)
-    df["filament"] = df["filament"].astype(int)
+            df[c] = df[c].astype(object).fillna("").astype(str)
+    for c in _BOOL_FIELDS:
+        if c in df:
+            df[c] = df[c].astype(int)
     ds = xr.Dataset.from_dataframe(df.rename_axis("point"))
     for name in ds.data_vars:
         ds[name].attrs["units"] = "1" if ds[name].dtype.kind in "fiu" and name != "wall_time_s" else ""
@@ -120,14 +124,14 @@ def load_table(out_dir: str | os.PathLike):
     df = pd.read_csv(path, keep_default_na=False, na_values=["", "nan", "NaN"])
     for c in _TEXT_COLUMNS:
         if c in df:
-            df[c] = df[c].fillna("").astype(str)
+            df[c] = df[c].astype(object).fillna("").astype(str)
     # the CSV writes 600.0 as 600: give every parameter its own type back
     for c in AXIS_NAMES + ("rtol", "atol", "max_step"):
         if c not in df:
             continue
         if c == "n":
             df[c] = df[c].astype(int)
-        elif c == "filament":
+        elif c in _BOOL_FIELDS:
             df[c] = df[c].astype(str).str.lower().isin(["true", "1"])
         elif c not in _TEXT_FIELDS:
             df[c] = df[c].astype(float)
@@ -139,6 +143,6 @@ def gridded(table, axes: Sequence[str] | None = None):
     import xarray as xr
 
     if axes is None:
-        axes = [c for c in AXIS_NAMES + INTEGRATOR_NAMES if c in table and table[c].nunique() > 1]
+        axes = [c for c in AXIS_NAMES + INTEGRATOR_ONLY_NAMES if c in table and table[c].nunique() > 1]
     df = table.set_index(list(axes)) if axes else table
     return xr.Dataset.from_dataframe(df)

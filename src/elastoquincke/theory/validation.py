@@ -207,7 +207,7 @@ def validate_case(case: Case | int, *, n: int = 201, dt: float = 5e-3, fit_perio
     if not 0.0 <= t0 < t1:
         raise ParameterError(f"need 0 <= t_fit_start < t_end, got {t0:g}, {t1:g}")
     ds = run_prescribed(case.delta, case.amplitude, case.sigma_i, case.mu, n=n, dt=dt, t_end=t1,
-                        eps=case.eps, beta_p=beta_p)
+                        eps=case.eps, beta_p=beta_p).dataset
     if ds.attrs["status"] != "completed":
         raise RuntimeError(f"{case.label}: simulation {ds.attrs['status']}: {ds.attrs['message']}")
     t = ds["t"].values

@@ -1,0 +1,162 @@
+"""The paper's scheme with RPY hydrodynamic interactions (numerics/hydro_stepper.py, issue 14)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from elastoquincke.numerics.hydro_stepper import HydroPaperStepper, trapezoid_weights
+from elastoquincke.numerics.paper_numpy import PaperStepper
+from elastoquincke.numerics.registry import make_stepper, model_of
+from elastoquincke.numerics.state import State
+from elastoquincke.params import Numerics, ParameterError, Params
+
+PAPER = dict(E=1.5, alpha=0.3)  # Fig. 3 of the paper (Ē = 1.5, α = 0.3)
+
+
+def _run(stepper, steps):
+    st = stepper.initial_state()
+    for _ in range(steps):
+        st = stepper.step(st)
+    return st
+
+
+def test_local_limit_reproduces_the_paper_stepper():
+    # With filament="local", coupling=False every interaction term is zero: the same linear system as
+    # PaperStepper, solved dense instead of banded, so the trajectory agrees to round-off (observed
+    # 7e-13 after 200 steps; 1e-10 allows for the different pivoting) over 150 steps at the paper's Δt.
+    p = Params(mu=825.0, hydrodynamics="rpy", **PAPER)
+    nm = Numerics(n=51, dt=5e-3, scheme="paper")
+    ref = _run(PaperStepper(p, nm), 150)
+    got = _run(HydroPaperStepper(p, nm, filament="local", coupling=False), 150)
+    assert np.max(np.abs(got.r - ref.r)) < 1e-10
+    assert abs(got.theta - ref.theta) < 1e-12
+    assert abs(got.omega - ref.omega) < 1e-10
+    assert np.max(np.abs(got.U - ref.U)) < 1e-10
+    # T comes from fourth derivatives of r: round-off of r times 1/h⁴ ≈ 6e6 (observed 5e-10)
+    assert np.max(np.abs(got.tension - ref.tension)) < 1e-8
+
+
+@pytest.mark.parametrize("filament, coupling", [("rpy", False), ("local", True), ("rpy", True)])
+def test_each_interaction_changes_the_motion(filament, coupling):
+    # Each term is switched on by its flag: after 100 steps the shape differs from the local model by
+    # far more than round-off (observed 4e-6 to 8e-6 at N = 51 after 200 steps; bound 1e-7).
+    p = Params(mu=825.0, hydrodynamics="rpy", **PAPER)
+    nm = Numerics(n=51, dt=5e-3, scheme="paper")
+    ref = _run(PaperStepper(p, nm), 100)
+    got = _run(HydroPaperStepper(p, nm, filament=filament, coupling=coupling), 100)
+    assert np.max(np.abs(got.r - ref.r)) > 1e-7
+
+
+def _bent_state(n, alpha=0.3):
+    """A bent shape with r_s(0) = -e_z (θ = 0), y_ss(1) = y_sss(1) = 0, and a tension with T(1) = 0."""
+    s = np.linspace(0.0, 1.0, n)
+    y = 0.3 * (s**2 / 2 - s**3 / 3 + s**4 / 12)
+    r = np.stack([y, -(alpha + s)], 1)
+    st = State(t=0.0, step=0, theta=0.0, theta_prev=0.0, P_Q=0.0, P_3=0.0, r=r,
+               tension=np.zeros(n))
+    return st, 2.0 * (1.0 - s**2)
+
+
+@pytest.mark.parametrize("which", ["force", "torque"])
+def test_sphere_loads_balance_the_filament_forces(which):
+    # The coupling uses F_p, T_p (the sphere's force and torque on the fluid, from the paper's rows)
+    # and the blob forces w_j f_j. For any shape, ∫ f ds = −n(0) = −F_p (f = n_s, n = T r_s − r_sss,
+    # n(1) = 0) and ∫ (r − x_p) × f ds = −T_p^elastic (integration by parts): the continuum identities
+    # that fix the signs of the coupling. Discretely they hold to O(h²) (second-order stencils,
+    # trapezoid rule): the error must fall by ≥ 3 per halving of h (observed ≈ 4).
+    errs = []
+    for n in (21, 41, 81):
+        p = Params(mu=600.0, hydrodynamics="rpy", **PAPER)
+        stepper = HydroPaperStepper(p, Numerics(n=n, dt=5e-3, scheme="paper"))
+        st, tension = _bent_state(n)
+        a = stepper.dense_matrix(stepper.assemble(st, tension)[0])
+        f_p, t_p = stepper.sphere_loads(a)
+        u = np.zeros(stepper.n_unknowns)
+        u[5:] = st.r.ravel()  # P_Q = P_3 = 0: only the elastic torque
+        fn = stepper.force_density(tension)
+        f = np.stack([fn @ st.r[:, 0], fn @ st.r[:, 1]], 1)
+        w = trapezoid_weights(n)
+        if which == "force":
+            errs.append(np.max(np.abs(f_p @ u + w @ f)))
+        else:
+            arm = st.r - st.x_p
+            errs.append(abs(t_p @ u + w @ (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])))
+    assert errs[0] > errs[1] * 3 > errs[2] * 9, errs
+
+
+def test_stable_at_the_paper_time_step():
+    # Δt = 5e-3, N = 51 (the paper's numerics), μ̄ = 600: below the local μ̄_cri1 = 625.3 (N = 51), above
+    # the interacting one, so Ω grows, slowly (σ ≈ 0.033, the same at Δt/2: docs/hydrodynamics.md). A
+    # numerical instability would grow at the grid scale within a few steps; instead Ω stays at its
+    # initial size (2e-4) over t = 10 and the filament inextensible (observed |r_s| − 1 ≈ 1e-9; the
+    # penalty β_p corrects the stretching of the nonlocal velocity).
+    p = Params(mu=600.0, hydrodynamics="rpy", **PAPER)
+    stepper = make_stepper(p, Numerics(n=51, dt=5e-3, scheme="paper"))
+    assert isinstance(stepper, HydroPaperStepper)
+    st = _run(stepper, 2000)
+    assert abs(st.omega) < 1e-3
+    assert stepper.diagnostics(st)["inextensibility_error"] < 1e-7
+
+
+def test_params_and_registry():
+    assert Params(E=1.5, mu=600.0, alpha=0.3).hydrodynamics == "local"
+    with pytest.raises(ParameterError, match=r"hydrodynamics .* must be one of local, rpy, got 'slender'"):
+        Params(E=1.5, mu=600.0, alpha=0.3, hydrodynamics="slender")
+    p = Params(mu=600.0, hydrodynamics="rpy", **PAPER)
+    assert model_of(p) == "full-rpy"
+    assert model_of(Params(mu=600.0, **PAPER)) == "full"
+    for bad in (dict(scheme="bdf2"),):
+        with pytest.raises(ParameterError, match="hydrodynamics='rpy' is not implemented"):
+            make_stepper(p, Numerics(n=21, **bad))
+    for other in (dict(filament=False), dict(motion="3d")):
+        q = Params(mu=600.0, hydrodynamics="rpy", **PAPER, **other)
+        with pytest.raises(ParameterError, match="hydrodynamics='rpy' needs motion='planar'"):
+            make_stepper(q, Numerics(n=21, scheme="paper"))
+
+
+def test_simulate_runs_with_interactions():
+    from elastoquincke.simulation import simulate
+
+    res = simulate(Params(mu=600.0, hydrodynamics="rpy", **PAPER),
+                   Numerics(n=21, dt=5e-3, t_end=0.1, scheme="paper"))
+    assert res.success
+    with pytest.raises(ParameterError, match="hydrodynamics"):
+        simulate(Params(mu=600.0, hydrodynamics="rpy", **PAPER), Numerics(n=21, t_end=0.1))
+
+
+def test_sweep_keys_unchanged_by_the_default():
+    # Adding the field must not change the key of any existing point (sweep store): it enters a key
+    # only when it is not the default, for the full and the minimal model.
+    from elastoquincke.sweep.points import _keyed, point_key
+
+    p, nm = Params(mu=600.0, **PAPER), Numerics(n=21)
+    assert "hydrodynamics" not in _keyed(p)
+    assert _keyed(Params(mu=600.0, hydrodynamics="rpy", **PAPER))["hydrodynamics"] == "rpy"
+    assert point_key(p, nm) != point_key(Params(mu=600.0, hydrodynamics="rpy", **PAPER), nm)
+    assert point_key(p, nm, model="minimal") != point_key(
+        Params(mu=600.0, hydrodynamics="rpy", **PAPER), nm, model="minimal")
+
+
+def test_cli_rigid_rod_with_interactions():
+    from elastoquincke.cli import main
+    from elastoquincke.physics.hydro import rod_critical_field
+    from elastoquincke.theory import rigid_rod
+
+    r = CliRunner().invoke(main, ["rigid-rod", "--alpha", "0.3", "--hydrodynamics", "rpy", "--blobs", "101",
+                                  "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    assert out["E_cri"] == pytest.approx(rod_critical_field(0.3, 0.01, 101), rel=1e-12)
+    assert out["E_cri_local"] == pytest.approx(rigid_rod.critical_field(0.3, 0.01), rel=1e-12)
+    assert out["E_cri"] > out["E_cri_local"]  # docs/hydrodynamics.md: +1.9 % at α = 0.3
+    r = CliRunner().invoke(main, ["rigid-rod", "--alpha", "0.3", "--E", "2", "--hydrodynamics", "rpy",
+                                  "--json"])
+    om = json.loads(r.output)["omega"]
+    p = Params(E=2.0, mu=1.0, alpha=0.3)
+    assert om == pytest.approx(p.kappa * math.sqrt(4.0 / rod_critical_field(0.3, 0.01, 201) ** 2 - 1.0))
+    for bad in (["--hydrodynamics", "slender"], ["--hydrodynamics", "rpy", "--blobs", "2"]):
+        r = CliRunner().invoke(main, ["rigid-rod", "--alpha", "0.3", *bad])
+        assert r.exit_code == 2 and "Traceback" not in r.output
