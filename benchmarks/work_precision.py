@@ -64,7 +64,7 @@ REFERENCE = {"growth_rate": 0.00469568, "period": 18.71873}
 REFERENCE_CHECK = {"growth_rate": 0.00469567, "period": 18.71875}
 
 PAPER_DTS = (5e-3, 2.5e-3, 1.25e-3, 6.25e-4)
-BDF2_DTS = (0.16, 0.08, 0.04, 0.02, 0.01)
+BDF2_DTS = (0.16, 0.08, 0.04, 0.03, 0.025, 0.02, 0.01)
 ADAPTIVE_RTOLS = (3e-6, 1e-6, 5e-7, 2e-7)
 QUICK = {"paper": (5e-3, 2.5e-3), "bdf2": (0.08, 0.04, 0.02), "bdf2-adaptive": (3e-6, 1e-6)}
 TARGET = 0.01

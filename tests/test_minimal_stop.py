@@ -9,6 +9,8 @@ are the classifier's own: ``period_rtol`` = 1e-3 on the period and amplitude of 
 1e-3 (as for the full model, tests/test_stop_decided.py).
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -85,3 +87,34 @@ def test_stop_is_validated_and_enters_the_sweep_key_only_when_not_default():
     c = Point.from_values({**base, "stop": "decided"}, "minimal")
     assert a.key == b.key != c.key
     assert c.integrator.stop == "decided" and a.integrator.stop == "t_end"
+
+
+def test_a_minimal_sweep_row_records_the_stop(tmp_path):
+    from elastoquincke.sweep import load_table, run_sweep
+
+    base = {"E": 1.5, "alpha": 0.3, "t_end": 1000.0, "stop": "decided"}
+    run_sweep({"mu": [2000.0, 5000.0]}, tmp_path / "sw", base=base, model="minimal", workers=1)
+    t = load_table(tmp_path / "sw")
+    assert list(t["regime"]) == ["stationary", "spinning"] and set(t["stop"]) == {"decided"}
+    # measured: stopped at t = 133.35 and 436.65 (as the runs above)
+    assert (t["t_stopped"] == t["t_reached"]).all() and (t["t_stopped"] < 500.0).all()
+    assert t["stopped_when_decided"][0].startswith("stationary: ")
+
+
+@pytest.mark.slow
+def test_seeded_spinning_bisection_matches_the_blind_one_in_fewer_runs():
+    # From a spinning start the bisection finds where steady spinning stops persisting: the fold
+    # μ̆_sn = 3344.552 of the theory (docs/minimal.md §6). Seeded with the fold (runs at μ̆_sn (1 ∓ 0.5 %))
+    # it needs fewer runs than the blind bisection of [3000, 4000] (measured 8 against 12; brackets
+    # [3344.03, 3344.55] and [3343.75, 3344.73]), and the two brackets overlap (the same threshold).
+    # These runs go to t_end (the default for a spinning start: near the fold the run lingers on the
+    # ghost of the spinning state, which a decided run would take for spinning).
+    from elastoquincke.thresholds import find_mu_cri2
+
+    kw = dict(lo=3000.0, hi=4000.0, tol=1.0, t_end=6000.0, initial="spinning")
+    seeded = find_mu_cri2(1.5, 0.3, **kw)
+    blind = find_mu_cri2(1.5, 0.3, seed=False, **kw)
+    assert seeded.seed == pytest.approx(3344.552, abs=1e-3) and math.isnan(blind.seed)
+    assert max(seeded.lo, blind.lo) <= min(seeded.hi, blind.hi)
+    assert seeded.hi - seeded.lo <= 1.0 and blind.hi - blind.lo <= 1.0
+    assert seeded.evaluations < blind.evaluations

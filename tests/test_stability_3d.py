@@ -82,6 +82,26 @@ def test_double_hopf_pair_with_the_filament_along_the_field():
     assert abs(m7.leading("odd") - s_e) > 0.1
 
 
+def _odd_real_rate(p: Params, theta0: float) -> float:
+    m = t3.stationary_modes(p, N, DT, theta0)
+    mu = np.delete(m.mu_odd, np.argmin(np.abs(m.mu_odd - 1.0)))  # the neutral tilt (rest family)
+    return float(np.log(mu[np.abs(mu.imag) < 1e-12].real.max()) / DT)
+
+
+def test_tilted_rest_states_lose_stability_at_a_critical_tilt_independent_of_mu():
+    """Every tilt θ₀ in the plane is a rest state (the planar model is invariant under rotations about
+    e_x); out of the plane a real mode turns unstable beyond a critical tilt θ_c. Below the planar onset
+    θ_c does not depend on μ̄: at σ = 0 the drag terms (μ̄ ∂_t r, (3αμ̄/4)U) drop out. Measured
+    θ_c = 0.45896 at N = 21 (0.4598 at N = 31, 0.4602 at N = 51) for both μ̄ = 300 and 552 (to 1e-5);
+    tolerance: the bracket θ_c ± 0.01, 8× the change from N = 21 to 51."""
+    for mu in (300.0, 552.0):
+        p = P700.replace(mu=mu)
+        assert _odd_real_rate(p, 0.449) < 0.0 < _odd_real_rate(p, 0.469)
+    # and it lies well inside the lone-sphere bound arcsin(1/Ē) = 0.73 (all rotations but the spin
+    # about e_p blocked): the filament's partial resistance lowers it
+    assert 0.469 < math.asin(1.0 / P700.E)
+
+
 def _lone_sphere_step_rate(p: Params) -> float:
     """Leading rate of the lone sphere's step map (ParticleStepper3D) about rest at e_p = e_y ⊥ E:
     central differences in (P_b, rotation vectors of q and q_prev)."""
@@ -127,10 +147,10 @@ def test_filament_perpendicular_to_the_field_is_a_lone_sphere():
 
 
 def test_axial_spinning_is_a_stable_relative_equilibrium():
-    """F's simulated end state (filament ⊥ E, straight, Ω ∥ e_p) is a fixed point of the reduced step
-    at the lone sphere's discrete rate (0.785970 at Δt = 5e-3; κ√(Ē² − 1) = 0.787348) and is stable:
-    leading nonneutral σ = −0.104 at N = 21 … 31, μ̄ = 1000 (the slowest bending mode of the straight
-    filament, ~1/μ̄), one neutral mode (rotation about E)."""
+    """The simulations' end state past onset (docs/three_d.md: filament ⊥ E, straight, Ω ∥ e_p) is a
+    fixed point of the reduced step at the lone sphere's discrete rate (0.785970 at Δt = 5e-3;
+    κ√(Ē² − 1) = 0.787348) and is stable: leading nonneutral σ = −0.104 at N = 21 … 31, μ̄ = 1000
+    (the slowest bending mode of the straight filament, ~1/μ̄), one neutral mode (rotation about E)."""
     p = P700.replace(mu=1000.0)
     a = t3.axial_spinning(p, N, DT)
     assert a.residual < 1e-10
@@ -172,8 +192,8 @@ def test_whirling_bifurcates_subcritically_and_is_unstable():
     its rotation rate tends to the Hopf frequency (O(2) Hopf theory: the rotating wave is the
     eigenvector v_e + i·(v_e turned by 90°)), μ̄ *decreases* with the amplitude (subcritical, while the
     planar beating is supercritical: docs/stability.md) and it has a real unstable co-rotating
-    eigenvalue (0 + O(amp²); measured 1.0e-4 at amp = 0.02, N = 21; 3.5e-4 at amp = 0.024, N = 31). One neutral multiplier: the
-    rotation about E itself."""
+    eigenvalue (0 + O(amp²); measured 1.0e-4 at amp = 0.02, N = 21; 3.5e-4 at amp = 0.024, N = 31).
+    One neutral multiplier: the rotation about E itself."""
     p = Params(E=1.5, mu=640.0, alpha=0.3)
     z, om, s_hopf = t3.whirl_guess(p, N, amp=0.005)
     w1 = t3.solve_whirl(p, N, 0.005, z, om, stability=False)
@@ -215,3 +235,26 @@ def test_planar_beating_is_unstable_out_of_the_plane():
     assert abs(f.theta_mean) < 1e-12
     assert np.min(np.abs(f.multipliers - 1.0)) < 1e-5
     assert f.leading.imag == 0.0 and f.leading.real > 2.0
+
+
+def test_simulations_below_onset_agree_with_the_critical_tilt():
+    """Method (a) against method (b) below the planar onset (μ̄ = 300, Ē = 1.5, N = 21, θ_c = 0.459):
+    a 3D run from a rest tilt below θ_c stays at rest (tilt kept: the tilt is neutral); from above
+    θ_c it ends in the axial spin at the discrete lone-sphere rate 0.785970 (the stable fixed point of
+    test_axial_spinning_is_a_stable_relative_equilibrium), e_p ⊥ E: bistability of rest and axial
+    spinning. Tolerances: |Ω| < 1e-6 at rest; |Ω| to 1e-5, e_p·e_z < 1e-4 when spinning (converged)."""
+    from elastoquincke.numerics.three_d_fast import make_stepper_3d
+
+    p = P700.replace(mu=300.0)
+    ends = {}
+    for th in (0.40, 0.55):
+        stp = make_stepper_3d(p, Numerics(scheme="paper", n=N, dt=DT, theta0=th, eps_P=1e-3), eps_P_out=1e-3)
+        st = stp.initial_state()
+        for _ in range(int(200 / DT)):
+            st = stp.step(st)
+        ends[th] = st
+    rest, spin = ends[0.40], ends[0.55]
+    assert np.linalg.norm(rest.omega) < 1e-6
+    assert math.acos(rest.e_p[2]) == pytest.approx(0.40, abs=0.01)
+    assert np.linalg.norm(spin.omega) == pytest.approx(0.785970, abs=1e-5)
+    assert abs(spin.e_p[2]) < 1e-4

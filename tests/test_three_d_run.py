@@ -57,7 +57,8 @@ def test_registry_model_variants_and_scheme_error():
     with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='paper' only; pass "
                                              r"scheme='paper' \(got scheme='bdf2'\)"):
         simulate(p3, NM.replace(scheme="bdf2"))
-    with pytest.raises(ValueError, match="scheme 'bdf2' has no stepper for the model 'full3d'"):
+    # the registry names what is implemented (params.check_compatible), as simulate does
+    with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='paper' only"):
         make_stepper(p3, NM.replace(scheme="bdf2"))
     with pytest.raises(ParameterError, match="stop='decided' is implemented for motion='planar' only"):
         make_stepper(p3, NM.replace(stop="decided"))

@@ -307,7 +307,8 @@ class Numerics:
         Time scheme. ``"bdf2"`` (the default: the most accurate per unit of work) — second-order BDF
         with the tension solved together with the shape, its penalty implicit
         (:mod:`elastoquincke.numerics.bdf2`); ``"paper"`` — the Appendix A scheme (backward Euler,
-        tension lagged), compiled with numba (:mod:`elastoquincke.numerics.fast`), first order.
+        tension lagged), compiled with numba (:mod:`elastoquincke.numerics.fast`), first order;
+        ``"bdf2-adaptive"`` — ``bdf2`` with step-size control by ``rtol``, ``atol`` (below).
     max_inextensibility_error
         A run stops (status ``"blown_up"``) when max_s | |r_s| - 1 | exceeds this.
     stop

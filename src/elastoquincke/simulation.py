@@ -401,7 +401,7 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
                 if stop_wall_time is not None and time.perf_counter() - t0 > stop_wall_time:
                     raise KeyboardInterrupt("wall-time limit")
         message = f"reached t_end = {numerics.t_end:g} in {st.step} steps"
-        if hasattr(stepper, "step_counts"):  # adaptive scheme (engineer A): st.step counts Δt units
+        if hasattr(stepper, "step_counts"):  # adaptive scheme: st.step counts Δt grid units
             acc, rej = stepper.step_counts(st)
             message = (f"reached t_end = {numerics.t_end:g} in {acc} accepted steps ({rej} rejected) "
                        "under step-size control")

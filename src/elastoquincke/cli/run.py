@@ -45,8 +45,11 @@ _NUMERIC_FLAGS = [
     click.option("--eps-P-out", "eps_P_out", type=FINITE,
                  help="3d: out-of-plane dipole perturbation, along e_x, relative to |P^∞| (default 0)"),
     click.option("--phi0", type=FINITE, help="3d: initial rotation about the field axis (rad, default 0)"),
-    click.option("--scheme", type=str, help="time scheme: bdf2 (default, second order) or paper "
-                 "(Appendix A, first order)"),
+    click.option("--scheme", type=str, help="time scheme: bdf2 (default, second order), paper "
+                 "(Appendix A, first order) or bdf2-adaptive (bdf2 with step-size control, --rtol)"),
+    # step-size control of --scheme bdf2-adaptive (issue 12.2)
+    click.option("--rtol", type=POSITIVE, help="bdf2-adaptive: relative error per step (default 1e-6)"),
+    click.option("--atol", type=POSITIVE, help="bdf2-adaptive: absolute error per step (default 1e-12)"),
     click.option("--max-inextensibility-error", "max_inextensibility_error", type=POSITIVE,
                  help="stop as blown up when max | |r_s| - 1 | exceeds this (default 0.05)"),
     click.option("--until", "stop", type=str, help="t_end (default: run to --t-end) or decided (stop "

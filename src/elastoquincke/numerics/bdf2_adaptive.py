@@ -65,9 +65,10 @@ SAFETY, FAC_MIN, FAC_MAX = 0.9, 0.2, 3.0
 #: largest ratio of two successive steps (variable-step BDF2 is zero-stable for ω < 1 + √2)
 OMEGA_MAX = 2.0
 #: round-off floor of the tolerance, relative to the magnitude of the unknown itself: the departures
-#: that set the scale can be far smaller than the unknown (P_3 ~ 1 departs by O(θ²); r ~ 1 by the
-#: small shape perturbation), and an estimate below ~1e-9·|X| measures the round-off of the coupled
-#: solve (~1e-10 in r at N = 201), not the truncation error
+#: that set the scale can be far smaller than the unknown (r_j − r_0 ~ 1 departs from the straight
+#: filament only by the small shape perturbation of the linear phase), and an estimate below
+#: ~1e-9·|X| measures the round-off of the coupled solve (~1e-10 in r at N = 201), not the
+#: truncation error
 ROUND_FLOOR = 1e-9
 #: a step that lands on a sample time is tried only if it is <= SNAP × the proposal
 SNAP = 0.8
@@ -83,9 +84,9 @@ HISTORY = (
     ("theta_km2", lambda n: 4 * n + 8, lambda n: 1), ("h_k", lambda n: 4 * n + 9, lambda n: 1),
     ("h_km1", lambda n: 4 * n + 10, lambda n: 1), ("h_next", lambda n: 4 * n + 11, lambda n: 1),
     ("levels", lambda n: 4 * n + 12, lambda n: 1), ("n_accepted", lambda n: 4 * n + 13, lambda n: 1),
-    ("n_rejected", lambda n: 4 * n + 14, lambda n: 1), ("max_theta", lambda n: 4 * n + 15, lambda n: 1),
-    ("max_PQ", lambda n: 4 * n + 16, lambda n: 1), ("max_P3", lambda n: 4 * n + 17, lambda n: 1),
-    ("max_shape", lambda n: 4 * n + 18, lambda n: 1),
+    ("n_rejected", lambda n: 4 * n + 14, lambda n: 1), ("maxdev_theta", lambda n: 4 * n + 15, lambda n: 1),
+    ("maxdev_PQ", lambda n: 4 * n + 16, lambda n: 1), ("maxdev_P3", lambda n: 4 * n + 17, lambda n: 1),
+    ("maxdev_shape", lambda n: 4 * n + 18, lambda n: 1),
 )
 
 

@@ -11,9 +11,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from math import factorial
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
+
+if TYPE_CHECKING:  # SciPy is imported only where a sparse matrix is built (start-up of a run)
+    import scipy.sparse as sp
 
 __all__ = ["fd_weights", "Stencil", "Grid"]
 
@@ -57,6 +60,8 @@ class Stencil:
         return np.einsum("jk,jkc->jc", self.weights, f[idx])
 
     def matrix(self) -> sp.csr_matrix:
+        import scipy.sparse as sp  # here, not at module level: a run never builds one
+
         n = self.start.size
         rows = np.repeat(np.arange(n), self.width)
         cols = (self.start[:, None] + np.arange(self.width)[None, :]).ravel()

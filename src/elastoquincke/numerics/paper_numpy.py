@@ -30,7 +30,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import solve_banded
 
 from ..params import Numerics, Params
 from ..physics import filament as fil
@@ -207,6 +206,8 @@ class PaperStepper:
         # row N-1: T = 0
         ab[2, n - 1] = 1.0
         b[n - 1] = 0.0
+        from scipy.linalg import solve_banded  # here: the compiled subclasses never need SciPy
+
         return solve_banded((1, 2), ab, b, check_finite=False)
 
     def assemble(self, st: State, tension: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -247,6 +248,8 @@ class PaperStepper:
         """Advance one time step (steps 1–3 of the module docstring)."""
         tension = self.solve_tension(st)
         ab, rhs = self.assemble(st, tension)
+        from scipy.linalg import solve_banded  # here: the compiled subclasses never need SciPy
+
         u = solve_banded((self.kl, self.ku), ab, rhs, check_finite=False)
         return self._unpack(st, u, tension)
 

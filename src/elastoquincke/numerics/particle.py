@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import solve
 
 from ..params import Numerics, Params
 from ..physics import quincke
@@ -65,7 +64,7 @@ class ParticleStepper:
             ]
         )
         b = np.array([st.P_Q - g * dt * math.sin(th), st.P_3 - g * dt * math.cos(th), 0.0])
-        om, pq, p3 = solve(A, b)
+        om, pq, p3 = np.linalg.solve(A, b)
         return State(
             t=(st.step + 1) * dt,
             step=st.step + 1,
@@ -105,7 +104,7 @@ class ParticleStepper:
                 0.0,
             ]
         )
-        om, pq, p3 = solve(A, b)
+        om, pq, p3 = np.linalg.solve(A, b)
         return State(
             t=(st.step + 1) * dt,
             step=st.step + 1,

@@ -11,9 +11,9 @@ dipole (eq. num_PQ3 in body components), the torque balance η̄Ω = P × E + Σ
 interaction between them, as between the sphere and its filament in the paper).
 
 The step reuses the one-filament stepper's assembly for each filament and solves the assembled system
-densely (9 + 3N·K unknowns): a correctness-first prototype for modest N (≈ 31–41), not wired into
-``Params``, the file format or the registry. With one filament it is :class:`.three_d.ThreeDStepper`
-(same rows; the dense solve changes the numbers at the level of round-off).
+(9 + 3N·K unknowns) with a general sparse LU: a correctness-first prototype for modest N (≈ 31–41),
+not wired into ``Params``, the file format or the registry. With one filament it is
+:class:`.three_d.ThreeDStepper` (same rows; the sparse solve changes the numbers at round-off level).
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.linalg import solve
+import scipy.sparse as sps
+from scipy.sparse.linalg import spsolve
 
 from ..params import Numerics, ParameterError, Params
 from ..physics import quincke3d as q3
@@ -30,14 +31,14 @@ from .three_d import N_PARTICLE_3D, State3D, ThreeDStepper
 __all__ = ["MultiFilamentStepper3D"]
 
 
-def _dense(ab: np.ndarray, kl: int, ku: int) -> np.ndarray:
-    """The full matrix of LAPACK band storage ``ab`` (rows ku + i − j)."""
-    n = ab.shape[1]
-    A = np.zeros((n, n))
+def _band_pattern(n: int, kl: int, ku: int) -> tuple[np.ndarray, np.ndarray]:
+    """(row, column) of every position of an n × n matrix inside the band (kl below, ku above)."""
+    rows, cols = [], []
     for d in range(-ku, kl + 1):
         j = np.arange(max(0, -d), min(n, n - d))
-        A[j + d, j] = ab[ku + d, j]
-    return A
+        rows.append(j + d)
+        cols.append(j)
+    return np.concatenate(rows), np.concatenate(cols)
 
 
 class MultiFilamentStepper3D:
@@ -73,6 +74,30 @@ class MultiFilamentStepper3D:
         self.n_filaments = len(self.subs)
         n = self.grid.n
         self.n_unknowns = N_PARTICLE_3D + 3 * n * self.n_filaments
+        # where each sub-system's band entries go in the big matrix (the pattern is fixed)
+        m = 3 * n
+        self._maps = []
+        row = 0
+        for k, sub in enumerate(self.subs):
+            rr, cc = _band_pattern(sub.n_unknowns, sub.kl, sub.ku)
+            src = (sub.ku + rr - cc, cc)
+            gcol = np.where(cc < N_PARTICLE_3D, cc, cc + k * m)
+            if k == 0:  # all rows: dipole, torque, force (sphere part + filament 0), the filament's rows
+                keep = np.ones(rr.size, dtype=bool)
+                grow = rr
+                rhs_rows = (np.arange(sub.n_unknowns), np.arange(sub.n_unknowns))
+                row = sub.n_unknowns
+            else:
+                # torque and force rows (3..8): this filament's terms (its r columns; the sphere's part,
+                # identical in every sub-system, is counted once); then its own rows 9.. (base position,
+                # tangent, fila_pos, free end)
+                keep = ((rr >= 3) & (rr < 9) & (cc >= N_PARTICLE_3D)) | (rr >= 9)
+                grow = np.where(rr < 9, rr, rr - 9 + row)
+                own = np.arange(9, sub.n_unknowns)
+                rhs_rows = (np.concatenate([np.arange(3, 9), own]),
+                            np.concatenate([np.arange(3, 9), own - 9 + row]))
+                row += own.size
+            self._maps.append(((src[0][keep], src[1][keep]), grow[keep], gcol[keep], rhs_rows))
 
     def filament(self, st: State3D, k: int) -> State3D:
         """Filament k's view of ``st`` (shared sphere state, its own r and tension)."""
@@ -92,34 +117,24 @@ class MultiFilamentStepper3D:
 
     def step(self, st: State3D) -> State3D:
         """One step: each filament's tension and rows from its own stepper, the sphere's rows shared."""
-        n = self.grid.n
-        m = 3 * n  # filament unknowns per filament
-        A = np.zeros((self.n_unknowns, self.n_unknowns))
-        rhs = np.zeros(self.n_unknowns)
+        nu = self.n_unknowns
+        rows, cols, vals = [], [], []
+        rhs = np.zeros(nu)
         tensions = []
         qc = None
-        row = 0
         for k, sub in enumerate(self.subs):
             sk = self.filament(st, k)
             T = sub.solve_tension(sk)
             tensions.append(T)
             ab, rk, qc = sub.assemble(sk, T)
-            Ak = _dense(ab, sub.kl, sub.ku)
-            cols = np.concatenate([np.arange(N_PARTICLE_3D), N_PARTICLE_3D + k * m + np.arange(m)])
-            if k == 0:  # all rows: dipole, torque, force (sphere part + filament 0), the filament's rows
-                A[np.ix_(np.arange(row, row + Ak.shape[0]), cols)] = Ak
-                rhs[row : row + Ak.shape[0]] = rk
-                row += Ak.shape[0]
-            else:
-                # torque and force rows (3..8): add this filament's terms (its r columns and right-hand
-                # side; the sphere's part, identical in every sub-system, is counted once)
-                A[3:9, cols[N_PARTICLE_3D:]] += Ak[3:9, N_PARTICLE_3D:]
-                rhs[3:9] += rk[3:9]
-                own = np.arange(9, Ak.shape[0])  # base position, tangent, fila_pos, free end
-                A[np.ix_(np.arange(row, row + own.size), cols)] = Ak[own]
-                rhs[row : row + own.size] = rk[own]
-                row += own.size
-        u = solve(A, rhs, check_finite=False)
+            src, grow, gcol, (rsrc, rdst) = self._maps[k]
+            rows.append(grow)
+            cols.append(gcol)
+            vals.append(ab[src])
+            np.add.at(rhs, rdst, rk[rsrc])
+        A = sps.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(nu, nu))  # duplicates (the shared torque and force rows) are summed
+        u = spsolve(A, rhs)
         dt = self.dt
         U, om = u[0:3].copy(), u[3:6].copy()
         return State3D(

@@ -6,6 +6,8 @@
 * :mod:`.stepmap` — linearisation of the simulator's own time step (:class:`PaperStepper`);
 * :mod:`.spinning` — steady spinning as a relative equilibrium, its stability and continuation;
 * :mod:`.periodic` — self-oscillation as a periodic orbit (shooting), Floquet multipliers;
+* :mod:`.three_d` — the 3D model's step map: stationary modes by block (planar / out-of-plane), axial
+  spinning, out-of-plane Floquet multipliers of planar orbits, the rotating wave (whirling);
 * :mod:`.continuation` — pseudo-arclength continuation;
 * :mod:`.minimal` — the same tools for the two-rod minimal model.
 """

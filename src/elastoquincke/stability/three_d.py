@@ -36,10 +36,14 @@ What is computed here (Ē, α, μ̄ as given; default Δt = 5e-3 like the simula
   the relative step of :func:`.stepmap.step_jacobian`);
 * :func:`stationary_modes` — the stationary state for any planar tilt θ₀ (θ₀ = 0: filament along E,
   the O(2)-symmetric case with a double Hopf pair; θ₀ = π/2: filament ⊥ E);
-* :func:`axial_spinning` — the state F found in simulations (filament ⊥ E, straight, Ω ∥ e_p): a
-  fixed point of the reduced step, found by Newton, with its eigenvalues;
+* :func:`axial_spinning` — the end state of the 3D simulations (docs/three_d.md; filament ⊥ E,
+  straight, Ω ∥ e_p): a fixed point of the reduced step, found by Newton, with its eigenvalues;
 * :func:`odd_monodromy` / :func:`planar_floquet_3d` — the out-of-plane Floquet multipliers of a planar
-  periodic state (the beating of :func:`.periodic.shoot`, the planar steady spinning over one turn).
+  periodic state (the beating of :func:`.periodic.shoot`, the planar steady spinning over one turn);
+* :func:`whirl_guess` / :func:`solve_whirl` / :func:`whirl_branch` — the rotating wave (whirling about
+  E): a fixed point of the step followed by the rotation by −ω_wΔt about E (an exact symmetry of the
+  step, the dipole turning too), with ω_w and μ̄ unknowns at a fixed transverse dipole, continued by
+  pseudo-arclength, and its co-rotating eigenvalues.
 """
 
 from __future__ import annotations
