@@ -40,7 +40,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5)
     a = ap.parse_args()
     clock = time.process_time  # CPU time of this process: less sensitive than wall time to a loaded machine
-    params, numerics = Params(E=1.5, mu=825, alpha=0.3), Numerics(t_end=a.t_end)
+    params, numerics = Params(E=1.5, mu=825, alpha=0.3), Numerics(dt=5e-3, t_end=a.t_end)  # 10 steps a sample
     n = numerics.n_steps
     stepper = make_stepper(params, numerics)
     st0 = stepper.step(stepper.initial_state())  # compiled kernels loaded and warm

@@ -11,7 +11,8 @@ LU solve. At N = 101, 201, 401.
 (2) ``growth``: the linear growth rate σ and angular frequency ω of the oscillation that destabilises
 the stationary state, from runs at Ē = 1.5, α = 0.3, Δt = 5e-3 (the paper's numerics) started from the
 paper's perturbed initial condition: Ω(t) on t ∈ [t_fit, t_end] fitted by A e^{σt} cos(ωt + φ) + B.
-With and without interactions, at the μ̄ given (``--mu``), N (``--n``); μ̄_cri1 is where σ = 0.
+With and without interactions, or each term alone (``--variants local rpy filament coupling``), at
+the μ̄ given (``--mu``), N (``--n``); μ̄_cri1 is where σ = 0.
 
 Run: ``OMP_NUM_THREADS=1 python benchmarks/step_cost_hydro.py cost`` (about a minute) and
 ``... growth --mu 550 600 635 --n 51`` (about a minute per μ̄ and model at N = 51 on one core).
@@ -84,11 +85,20 @@ def _model(t, a, sigma, omega, phi, b):
     return a * np.exp(sigma * t) * np.cos(omega * t + phi) + b
 
 
-def growth_rate(mu: float, n: int, hydrodynamics: str, t_end: float, t_fit: float, dt: float = 5e-3):
-    """(σ, ω, max inextensibility error) of a run (module docstring, (2))."""
-    p = Params(E=1.5, mu=mu, alpha=0.3, hydrodynamics=hydrodynamics)
+#: Model variants of ``growth``: the paper; all interactions; the filament's own nonlocal drag only; the
+#: sphere–filament coupling only (HydroPaperStepper's ``filament``, ``coupling``).
+VARIANTS = {"local": None, "rpy": ("rpy", True), "filament": ("rpy", False), "coupling": ("local", True)}
+
+
+def growth_rate(mu: float, n: int, variant: str, t_end: float, t_fit: float, dt: float = 5e-3):
+    """(σ, ω, max inextensibility error) of a run (module docstring, (2)) of a :data:`VARIANTS` model."""
     nm = Numerics(n=n, dt=dt, scheme="paper")
-    stepper = HydroPaperStepper(p, nm) if hydrodynamics == "rpy" else PaperStepper(p, nm)
+    if VARIANTS[variant] is None:
+        stepper = PaperStepper(Params(E=1.5, mu=mu, alpha=0.3), nm)
+    else:
+        fil, cpl = VARIANTS[variant]
+        stepper = HydroPaperStepper(Params(E=1.5, mu=mu, alpha=0.3, hydrodynamics="rpy"), nm,
+                                    filament=fil, coupling=cpl)
     st = stepper.initial_state()
     t, om, inx = [], [], 0.0
     for k in range(int(round(t_end / dt))):
@@ -106,15 +116,15 @@ def growth_rate(mu: float, n: int, hydrodynamics: str, t_end: float, t_fit: floa
     return c[1], abs(c[2]), inx
 
 
-def growth(mus, ns, t_end: float, t_fit: float) -> None:
+def growth(mus, ns, t_end: float, t_fit: float, variants=("local", "rpy")) -> None:
     print(f"growth rate σ and frequency ω of Ω at Ē = 1.5, α = 0.3, Δt = 5e-3 "
           f"(fit t ∈ [{t_fit:g}, {t_end:g}])")
-    print(f"{'N':>4} {'mu':>7} {'model':>6} {'sigma':>10} {'omega':>8} {'max||r_s|-1|':>13}")
+    print(f"{'N':>4} {'mu':>7} {'model':>8} {'sigma':>10} {'omega':>8} {'max||r_s|-1|':>13}")
     for n in ns:
         for mu in mus:
-            for h in ("local", "rpy"):
+            for h in variants:
                 s, w, inx = growth_rate(mu, n, h, t_end, t_fit)
-                print(f"{n:4d} {mu:7g} {h:>6} {s:10.5f} {w:8.4f} {inx:13.2e}", flush=True)
+                print(f"{n:4d} {mu:7g} {h:>8} {s:10.5f} {w:8.4f} {inx:13.2e}", flush=True)
 
 
 def main() -> None:
@@ -128,11 +138,12 @@ def main() -> None:
     g.add_argument("--n", type=int, nargs="+", default=[51])
     g.add_argument("--t-end", type=float, default=40.0)
     g.add_argument("--t-fit", type=float, default=5.0)
+    g.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=["local", "rpy"])
     a = ap.parse_args()
     if a.what == "cost":
         cost(a.n, a.blocks)
     else:
-        growth(a.mu, a.n, a.t_end, a.t_fit)
+        growth(a.mu, a.n, a.t_end, a.t_fit, a.variants)
 
 
 if __name__ == "__main__":

@@ -8,7 +8,8 @@ straightforward run (by wall and by CPU time: on a loaded machine the wall clock
 jobs' time slices). Commands:
 
 * ``elastoquincke run --E 1.5 --mu 825 --alpha 0.3 --t-end 150 --out <tmp>`` with the package's
-  defaults (today: ``scheme="bdf2"`` at Δt = 5e-3, N = 201; no progress bar);
+  defaults (``scheme="bdf2"`` at its default Δt = 0.025 since issue 12.2, before that 5e-3;
+  N = 201; no progress bar);
 * the same with ``--scheme paper`` (the compiled paper scheme at the same Δt);
 * the straightforward paper-scheme run: ``benchmarks/paper_numpy_run.py`` (the package's NumPy
   ``PaperStepper`` at Δt = 5e-3 in a plain Python loop, samples written with NumPy);

@@ -86,7 +86,7 @@ def test_summary_of_a_prescribed_run():
 
 # ---- planar runs ---------------------------------------------------------------------------------
 def test_lone_sphere_spins_at_the_quincke_rate():
-    r = simulate(Params(E=1.5, mu=600, alpha=0.3, filament=False), Numerics(t_end=100))
+    r = simulate(Params(E=1.5, mu=600, alpha=0.3, filament=False), Numerics(dt=5e-3, t_end=100))
     assert isinstance(r, Result) and r.model == "particle"
     s = r.summary()
     assert s == summarize(r.dataset)

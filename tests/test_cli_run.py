@@ -212,7 +212,7 @@ def test_a_long_run_is_announced_with_its_cost(capsys):
     from elastoquincke import Numerics, Params
     from elastoquincke.cli.run import check_run_size
 
-    check_run_size(Params(E=1.5, mu=635, alpha=0.3), Numerics(n=201, t_end=1e12))
+    check_run_size(Params(E=1.5, mu=635, alpha=0.3), Numerics(n=201, dt=5e-3, t_end=1e12))
     err = capsys.readouterr().err
     assert "2e+14 time steps on 201 grid points" in err and "years of computing" in err
     check_run_size(Params(E=1.5, mu=635, alpha=0.3), Numerics(n=31, t_end=10))  # short: nothing said

@@ -17,7 +17,7 @@ import pytest
 from click.testing import CliRunner
 
 from elastoquincke.cli import main
-from elastoquincke.figures.captions import CAPTIONS, FIGURES
+from elastoquincke.figures.captions import ALL_FIGURES, CAPTIONS, FIGURES
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -154,8 +154,8 @@ def test_reproduce_page_loads_in_headless_chromium(cache, tmp_path):
         main, ["reproduce", "--fast", "--cache", str(cache), "--out", str(site), "--no-progress"]
     )
     assert r.exit_code == 0, r.output
-    # one timing line per figure on stderr
-    for n in FIGURES:
+    # one timing line per figure on stderr (the paper's and the 3D figure beyond it)
+    for n in ALL_FIGURES:
         assert re.search(rf"fig\s+{n}:\s+[\d.]+ s\s+ok", r.stderr), r.stderr
     index = site / "index.html"
     page = index.read_text()
@@ -164,6 +164,8 @@ def test_reproduce_page_loads_in_headless_chromium(cache, tmp_path):
         assert f'src="fig{n}.png"' in page and (site / f"fig{n}.png").exists()
         assert CAPTIONS[n][:40].replace("&", "&amp;") in page
     assert "≈ 6×10⁻³" in page and "∈ (600, 635)" in page and "≈ 2513" in page and "1.803" in page
+    # the section beyond the paper, with the 3D figure
+    assert 'id="beyond-3d"' in page and 'src="fig3d.png"' in page and (site / "fig3d.png").exists()
     chromium = _chromium()
     if chromium is None:
         pytest.skip("Chromium not found (install Debian's `chromium` package to run this check)")
@@ -189,5 +191,5 @@ def test_reproduce_page_loads_in_headless_chromium(cache, tmp_path):
     assert body, res.stdout[:2000]
     # the page's own script ran after every image had loaded (or failed) and found none broken
     assert 'data-images="ok"' in body.group(0), body.group(0)
-    assert f'data-images-total="{len(FIGURES)}"' in body.group(0)
-    assert f'data-images-loaded="{len(FIGURES)}"' in body.group(0)
+    assert f'data-images-total="{len(ALL_FIGURES)}"' in body.group(0)
+    assert f'data-images-loaded="{len(ALL_FIGURES)}"' in body.group(0)

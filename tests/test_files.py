@@ -26,7 +26,7 @@ from elastoquincke.io import open_run, parts_dir
 P = Params(E=1.5, mu=1000, alpha=0.3)
 NM = Numerics(n=31, dt=5e-3, t_end=4, save_every=0.05, shape_every=0.5, eps_P=0.05)
 CLI_RUN = [sys.executable, "-m", "elastoquincke.cli", "run", "--E", "1.5", "--alpha", "0.3", "--n", "31",
-           "--eps-P", "0.05", "--no-progress", "--checkpoint-every", "0.2"]
+           "--eps-P", "0.05", "--dt", "5e-3", "--no-progress", "--checkpoint-every", "0.2"]  # as NM
 
 
 def _digest(path: Path) -> str:

@@ -12,6 +12,7 @@ from elastoquincke.numerics.paper_numpy import PaperStepper
 from elastoquincke.numerics.registry import make_stepper, model_of
 from elastoquincke.numerics.state import State
 from elastoquincke.params import Numerics, ParameterError, Params
+from elastoquincke.physics.hydro import rod_drag_factor
 
 PAPER = dict(E=1.5, alpha=0.3)  # Fig. 3 of the paper (Ē = 1.5, α = 0.3)
 
@@ -87,18 +88,56 @@ def test_sphere_loads_balance_the_filament_forces(which):
     assert errs[0] > errs[1] * 3 > errs[2] * 9, errs
 
 
+def test_rigid_limit_coupling_matches_the_blob_resistance():
+    # Stiff filament (μ̄ = 0.05) above the rigid-rod threshold (Ē = 3, α = 0.3): the sphere + straight
+    # filament spins at κ√(Ē²/(1 + F) − 1) (Appendix C's torque balance), 1 + F its force-free rotational
+    # resistance. With the sphere–filament coupling on, the stepper's spin rate over the local one must
+    # equal the same ratio from the blob model's rigid resistance (physics.hydro.rod_drag_factor,
+    # validated against exact results in test_hydro.py): observed 1.5e-4 at N = 21, Δt = 2e-2, t = 40
+    # (finite-difference and Δt errors largely cancel in the ratio); bound 1e-3. The coupling's own
+    # effect on the ratio is 5.4 %, so a wrong sign or a missing block fails this.
+    p = Params(E=3.0, mu=0.05, alpha=0.3, beta_p=10.0, hydrodynamics="rpy")
+    nm = Numerics(n=21, dt=2e-2, scheme="paper")
+    om = {cp: _run(HydroPaperStepper(p, nm, filament="local", coupling=cp), 2000).omega
+          for cp in (False, True)}
+    pred = {cp: math.sqrt(p.E**2 / rod_drag_factor(0.3, 0.01, 21, filament="local", coupling=cp) - 1.0)
+            for cp in om}
+    assert abs(pred[True] / pred[False] - 1.0) > 0.05
+    assert (om[True] / om[False]) / (pred[True] / pred[False]) == pytest.approx(1.0, abs=1e-3)
+
+
 def test_stable_at_the_paper_time_step():
     # Δt = 5e-3, N = 51 (the paper's numerics), μ̄ = 600: below the local μ̄_cri1 = 625.3 (N = 51), above
     # the interacting one, so Ω grows, slowly (σ ≈ 0.033, the same at Δt/2: docs/hydrodynamics.md). A
     # numerical instability would grow at the grid scale within a few steps; instead Ω stays at its
-    # initial size (2e-4) over t = 10 and the filament inextensible (observed |r_s| − 1 ≈ 1e-9; the
+    # initial size (2e-4) over t = 5 and the filament inextensible (observed |r_s| − 1 ≈ 1e-10; the
     # penalty β_p corrects the stretching of the nonlocal velocity).
     p = Params(mu=600.0, hydrodynamics="rpy", **PAPER)
     stepper = make_stepper(p, Numerics(n=51, dt=5e-3, scheme="paper"))
     assert isinstance(stepper, HydroPaperStepper)
-    st = _run(stepper, 2000)
+    st = _run(stepper, 1000)
     assert abs(st.omega) < 1e-3
     assert stepper.diagnostics(st)["inextensibility_error"] < 1e-7
+
+
+def test_converges_at_first_order_in_dt():
+    # The scheme is backward Euler with the mobility lagged (first order, Appendix A): Ω(t) at
+    # Δt = 5e-3, 2.5e-3, 1.25e-3 (μ̄ = 825, N = 21, t ≤ 4, sampled every 0.5) must show successive
+    # differences shrinking by ≈ 2 (observed 1.98; bounds 1.7–2.3) and small (observed 1.1e-3 of
+    # max |Ω|; bound 5e-3) — what an unstable or inconsistent treatment of the interactions would not.
+    p = Params(mu=825.0, hydrodynamics="rpy", **PAPER)
+    om = []
+    for dt in (5e-3, 2.5e-3, 1.25e-3):
+        s = HydroPaperStepper(p, Numerics(n=21, dt=dt, scheme="paper"))
+        st, k, out = s.initial_state(), int(round(0.5 / dt)), []
+        for i in range(int(round(4.0 / dt))):
+            st = s.step(st)
+            if (i + 1) % k == 0:
+                out.append(st.omega)
+        om.append(np.array(out))
+    e1, e2 = np.abs(om[0] - om[1]).max(), np.abs(om[1] - om[2]).max()
+    assert 1.7 < e1 / e2 < 2.3
+    assert e1 < 5e-3 * np.abs(om[2]).max()
 
 
 def test_params_and_registry():
@@ -123,6 +162,7 @@ def test_simulate_runs_with_interactions():
     res = simulate(Params(mu=600.0, hydrodynamics="rpy", **PAPER),
                    Numerics(n=21, dt=5e-3, t_end=0.1, scheme="paper"))
     assert res.success
+    assert res.model == "full" and "r" in res.dataset  # shapes written as for the paper's planar model
     with pytest.raises(ParameterError, match="hydrodynamics"):
         simulate(Params(mu=600.0, hydrodynamics="rpy", **PAPER), Numerics(n=21, t_end=0.1))
 

@@ -68,8 +68,8 @@ def test_wall_time_limit_interrupts_and_resumes(tmp_path):
 def test_killed_run_keeps_what_it_wrote_and_resumes(tmp_path):
     f = tmp_path / "killed.nc"
     t_end = 1e5  # far longer than the test waits: the run is always killed mid-way
-    cmd = [sys.executable, "-m", "elastoquincke.cli", "run", "--E", "1.5", "--mu", "1000", "--alpha",
-           "0.3", "--n", "31", "--t-end", str(t_end), "--eps-P", "0.05", "--shape-every", "0.5",
+    cmd = [sys.executable, "-m", "elastoquincke.cli", "run", "--E", "1.5", "--mu", "1000", "--alpha", "0.3",
+           "--n", "31", "--dt", "5e-3", "--t-end", str(t_end), "--eps-P", "0.05", "--shape-every", "0.5",
            "--out", str(f), "--no-progress", "--checkpoint-every", "0.2"]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:

@@ -37,7 +37,8 @@ def test_every_entry_builds_a_stepper_for_every_model_it_declares():
             assert model_of(params) == model
             nm = Numerics(n=21, dt=5e-3, t_end=1.0, scheme=info.name)
             s = make_stepper(params, nm)
-            assert s.model == model and s.dt == 5e-3
+            # the output layout: "full-rpy" runs are written as "full" (hydrodynamics is in the params)
+            assert s.model == model.removesuffix("-rpy") and s.dt == 5e-3
             st = s.step(s.initial_state())
             # an adaptive scheme's step goes to the next saved sample (docs/architecture.md)
             k = nm.save_stride if info.adaptive else 1

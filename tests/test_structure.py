@@ -223,9 +223,56 @@ def test_front_door_names_are_real():
 
 def test_analysis_layer_depends_on_nothing_else_of_the_package():
     # elastoquincke.analysis is the bottom layer every model measures its runs with
-    # (analysis/__init__.py): its modules import only each other.
+    # (analysis/__init__.py): its modules import only each other and the leaf error module.
     g = import_graph(top_level_only=False)
     layer = f"{PKG}.analysis"
     out = {f"{m} -> {t}" for m, ts in g.items() if m == layer or m.startswith(layer + ".")
-           for t in ts if not (t == layer or t.startswith(layer + "."))}
+           for t in ts if not (t == layer or t.startswith(layer + ".") or t == f"{PKG}.errors")}
     assert not out, "analysis imports from outside its layer:\n" + "\n".join(sorted(out))
+
+
+#: The layers of docs/architecture.md, bottom first: a module may import its own layer and the ones
+#: below it, never one above (the rule "arrows only point down"). A module is placed by the longest
+#: prefix of its dotted name found here.
+LAYERS = [
+    ("foundations", ["errors", "_version", "_files", "_json", "_signals", "numerics.registry",
+                     "numerics._jit", "numerics.fd", "numerics.banded"]),
+    ("parameters", ["params"]),
+    ("analysis", ["analysis"]),
+    ("result", ["result"]),
+    ("physics", ["physics"]),
+    ("numerics", ["numerics"]),
+    ("run control and files", ["io", "simulation"]),
+    ("theory", ["theory"]),
+    ("minimal model", ["minimal"]),
+    ("stability", ["stability"]),
+    ("sweeps", ["sweep"]),
+    ("thresholds", ["thresholds"]),
+    ("figures", ["figures"]),
+    ("explorer", ["explore"]),
+    ("command line", ["cli", "__main__"]),
+]
+
+
+def _layer_of(module: str) -> int | None:
+    if module == PKG:
+        return len(LAYERS)  # the front door: lazy re-exports of everything
+    rel = module[len(PKG) + 1:]
+    best, best_len = None, -1
+    for i, (_, prefixes) in enumerate(LAYERS):
+        for pre in prefixes:
+            if (rel == pre or rel.startswith(pre + ".")) and len(pre) > best_len:
+                best, best_len = i, len(pre)
+    return best
+
+
+def test_every_module_has_a_layer_and_imports_point_down():
+    # docs/architecture.md: "arrows only point down" — checked on every import, top-level or inside
+    # a function (a lazy import is still a dependency).
+    g = import_graph(top_level_only=False)
+    unplaced = sorted(m for m in g if _layer_of(m) is None)
+    assert not unplaced, "modules without a layer (add them to LAYERS and the docs):\n" + "\n".join(unplaced)
+    up = sorted(f"{m} ({LAYERS[_layer_of(m)][0]}) -> {t} ({LAYERS[_layer_of(t)][0]})"
+                for m, ts in g.items() if m != PKG for t in ts
+                if t != PKG and _layer_of(t) is not None and _layer_of(t) > _layer_of(m))
+    assert not up, "imports that point up:\n" + "\n".join(up)

@@ -346,9 +346,12 @@ def test_minimal_keys_hash_the_integrator_and_full_keys_are_unchanged():
     assert same.key == a.key
     # fields the two-rod model does not read (grid, time step, scheme) do not split a point
     assert Point.from_values({**MINI, "mu": 3000.0, "dt": 1e-3, "n": 51}, "minimal").key == a.key
-    # the keys of full-model points are those of the first store version (existing caches stay valid)
-    full = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3})
+    # the keys of full-model points are those of the first store version (existing caches stay valid;
+    # dt given: since issue 12 the default Δt is the scheme's, 0.025 for bdf2, so a point that leaves
+    # it out is a new point with a new key, while one at the old default 5e-3 keeps its key)
+    full = Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "dt": 5e-3})
     assert full.key == "E1.5_mu635_alpha0.3_a89d886dc3381fcd"
+    assert Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3}).key != full.key
     with pytest.raises(ParameterError, match="unknown parameter"):
         Point.from_values({"E": 1.5, "mu": 635, "alpha": 0.3, "method": "LSODA"})  # full model: no method
     with pytest.raises(ParameterError, match="rtol"):

@@ -308,3 +308,36 @@ def test_two_filaments_balance_and_plane():
     n = g.grid.n
     assert np.linalg.norm(st.r[0] - st.x_p) == pytest.approx(0.3, abs=1e-6)
     assert np.linalg.norm(st.r[n] - st.x_p) == pytest.approx(0.3, abs=1e-6)
+
+
+def test_two_filaments_balances_from_their_drag():
+    """The independent balance check of test_torque_and_force_balance_from_the_filament_drag with two
+    filaments 90° apart: the drag of both filaments, from their own motion (eq. fila_pos inverted,
+    trapezoid rule), sums to what the sphere feels, ∫ f_d = (3αμ̄/4) U and ∫ (r − x_p) × f_d = η̄Ω − P × E.
+    Second order in h: error < 0.6 % at N = 81 and ≥ 3× smaller than at N = 41 (measured: 1.5 %, 0.39 %)."""
+    from elastoquincke.numerics.three_d_multi import MultiFilamentStepper3D
+
+    p = Params(E=1.5, mu=800.0, alpha=0.3, motion="3d")
+    errs = []
+    for n in (41, 81):
+        nm = Numerics(n=n, dt=2e-3, t_end=2.0, scheme="paper", theta0=0.3, eps_P=0.2)
+        s = MultiFilamentStepper3D(p, nm, [(0.0, 0.0), (0.5 * math.pi, 0.5 * math.pi)], eps_P_out=0.2,
+                                   phi0=0.3)
+        prev, st = _run(s, 300)
+        F, G = np.zeros(3), np.zeros(3)
+        w = np.full(n, s.grid.h)
+        w[[0, -1]] *= 0.5
+        for k in range(2):
+            a, b = s.filament(prev, k), s.filament(st, k)
+            rt = (b.r - a.r) / s.dt
+            rs = s.grid.d1.apply(b.r)
+            fd = -(p.mu / abs(p.c)) * (rt - 0.5 * rs * np.einsum("ij,ij->i", rs, rt)[:, None])
+            F += w @ fd
+            G += w @ np.cross(b.r - st.x_p, fd)
+        Rc = q3.rotation_matrix(st.q_check)
+        F_sph = p.translational_drag * st.U
+        G_sph = p.eta * st.omega - np.cross(Rc @ st.P, q3.field_vector(p))
+        errs.append((np.max(np.abs(F - F_sph)) / np.max(np.abs(F_sph)),
+                     np.max(np.abs(G - G_sph)) / np.max(np.abs(G_sph))))
+    assert max(errs[1]) < 6e-3, errs
+    assert errs[0][0] > 3.0 * errs[1][0] and errs[0][1] > 3.0 * errs[1][1], errs

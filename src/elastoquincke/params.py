@@ -26,7 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .numerics.registry import model_of, scheme_info, scheme_names
+from .errors import ParameterError
+from .numerics.registry import check_compatible, scheme_info, scheme_names
 
 __all__ = [
     "ParameterError",
@@ -66,8 +67,6 @@ EPS_MAX = math.exp(-0.5)
 E_MAX = 1e4
 
 
-class ParameterError(ValueError):
-    """A parameter is missing, of the wrong type, or outside its allowed range."""
 
 
 def _number(name: str, value: Any, meaning: str) -> float:
@@ -273,6 +272,15 @@ class Params:
         return {"kappa": self.kappa, "c": self.c, "eta": self.eta}
 
 
+def _default_dt(scheme: str, save_every: float, t_end: float) -> float:
+    """Δt of ``Numerics(dt=None)``: the scheme's default, or the largest step below it (and below
+    ``t_end``) that divides ``save_every``, so that samples fall on time steps."""
+    target = min(scheme_info(scheme).default_dt, t_end)
+    k = math.ceil(save_every / target * (1.0 - 1e-12))
+    dt = save_every / k
+    return target if abs(dt - target) <= 1e-12 * target else dt
+
+
 @dataclass(frozen=True)
 class Numerics:
     """How the equations are solved (Appendix A).
@@ -282,10 +290,16 @@ class Numerics:
     n
         Grid points on the filament N (paper: 201).
     dt
-        Time step Δt. With ``scheme="bdf2"`` any Δt is stable and the error is O(Δt²): at Ē = 1.5,
-        μ̄ = 635, N = 201 the growth rate is 0.2 % off at Δt = 0.02 and 1 % at 0.04 (the default 5e-3
-        gives 0.013 %; benchmarks/work_precision.py). With the paper's lagged-tension scheme the
-        penalty is stable only for roughly β_p·Δt ≲ 0.5, and the error is O(Δt) (6 % at 5e-3).
+        Time step Δt; ``None`` (the default): the scheme's own default
+        (:attr:`~elastoquincke.numerics.registry.SchemeInfo.default_dt`; ``"bdf2"``: 0.025,
+        ``"paper"`` and ``"bdf2-adaptive"``: 5e-3), lowered to the largest step that divides
+        ``save_every`` and is at most ``t_end``; the attribute holds the value used (so does a run's
+        file). With ``scheme="bdf2"`` any Δt is stable and the error is O(Δt²): at Ē = 1.5,
+        μ̄ = 635, N = 201 the growth rate is 0.34 % off at the default 0.025, 0.2 % at 0.02 and 1 % at
+        0.04 (0.013 % at 5e-3), the μ̄ = 825 limit cycle's amplitude and period 0.05 % at 0.025
+        (benchmarks/work_precision.py). With the paper's lagged-tension scheme the penalty is stable
+        only for roughly β_p·Δt ≲ 0.5, and the error is O(Δt) (6 % at 5e-3). :meth:`replace` with
+        another ``scheme`` (or ``save_every``, ``t_end``) re-derives a default Δt.
     t_end
         Final dimensionless time.
     save_every
@@ -332,7 +346,7 @@ class Numerics:
     """
 
     n: int = 201
-    dt: float = 5e-3
+    dt: float | None = None
     t_end: float = 100.0
     save_every: float = 0.05
     shape_every: float = 0.5
@@ -360,8 +374,6 @@ class Numerics:
                 f"n (grid points on the filament) must be >= {MIN_GRID_POINTS} for the "
                 f"finite-difference stencils, got {self.n}"
             )
-        set_("dt", _number("dt", self.dt, "time step"))
-        _check("dt", self.dt, "time step", gt=0)
         set_("t_end", _number("t_end", self.t_end, "final time"))
         _check("t_end", self.t_end, "final time", gt=0)
         set_("save_every", _number("save_every", self.save_every, "time-series save interval"))
@@ -378,6 +390,11 @@ class Numerics:
         if self.stop not in STOP_RULES:
             raise ParameterError(f"stop (when the run ends) must be one of {', '.join(STOP_RULES)}, "
                                  f"got {self.stop!r}")
+        if self.dt is None:  # the scheme's default, on the save_every grid and at most t_end
+            object.__setattr__(self, "_dt_from_scheme", True)  # not a field: see replace()
+            set_("dt", _default_dt(self.scheme, self.save_every, self.t_end))
+        set_("dt", _number("dt", self.dt, "time step"))
+        _check("dt", self.dt, "time step", gt=0)
         if self.dt > self.t_end:
             raise ParameterError(f"dt (time step) must be <= t_end ({self.t_end:g}), got {self.dt:g}")
         # step-size control of scheme="bdf2-adaptive" (numerics/bdf2_adaptive.py); other schemes ignore
@@ -406,6 +423,11 @@ class Numerics:
         return int(round(self.t_end / self.dt))
 
     def replace(self, **changes: Any) -> Numerics:
+        """A copy with ``changes``; when Δt was the scheme's default (``dt=None``) and ``changes`` does
+        not set it, the copy takes its own default (e.g. ``Numerics().replace(scheme="paper")`` steps
+        at the paper's 5e-3, not at bdf2's 0.025)."""
+        if "dt" not in changes and getattr(self, "_dt_from_scheme", False):
+            changes = {**changes, "dt": None}
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
@@ -485,31 +507,3 @@ def split_overrides(
         _build(Numerics, numerics, f"[numerics] of {where}"),
     )
 
-
-def check_compatible(params: Params, numerics: Numerics) -> None:
-    """ParameterError unless ``params`` and ``numerics`` make a run together: the scheme
-    ``numerics.scheme`` has a stepper for the model of ``params``
-    (:func:`~elastoquincke.numerics.registry.model_of`; ``motion="3d"`` needs ``scheme="paper"``), and
-    the 3D-only initial conditions ``eps_P_out`` and ``phi0`` are left at 0 for a planar run (never
-    silently ignored)."""
-    if params.motion != "3d":
-        for name in ("eps_P_out", "phi0"):
-            if getattr(numerics, name) != 0.0:
-                raise ParameterError(f"{name} (3D initial condition) must be 0 with motion='planar', got "
-                                     f"{getattr(numerics, name):g}; pass motion='3d' (--motion 3d)")
-    info = scheme_info(numerics.scheme)
-    model = model_of(params)
-    if model in info.builders:
-        return
-    have = [name for name in scheme_names() if model in scheme_info(name).builders]
-    if params.hydrodynamics != "local":
-        raise ParameterError(
-            f"hydrodynamics={params.hydrodynamics!r} is not implemented for scheme={numerics.scheme!r} "
-            f"with the model {model!r} (implemented: "
-            f"{', '.join(f'scheme={n!r}' for n in have) or 'none for this model'}; "
-            "hydrodynamics='rpy' needs motion='planar', filament=True, scheme='paper')")
-    if params.motion == "3d" and have:
-        raise ParameterError(f"motion='3d' is implemented for scheme={' or '.join(map(repr, have))} only; "
-                             f"pass scheme={have[0]!r} (got scheme={numerics.scheme!r})")
-    raise ParameterError(f"scheme={numerics.scheme!r} has no stepper for the model {model!r} (schemes "
-                         f"with one: {', '.join(have) or 'none'})")

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..params import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["LyapunovResult", "largest_lyapunov"]
 

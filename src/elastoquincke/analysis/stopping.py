@@ -20,10 +20,10 @@ simulated time have passed since the last evaluation. The second condition makes
 points grow geometrically (n_k ≥ 1.05 n_{k-1} for equally spaced samples), so the total work up to
 n samples is at most Σ n_k ≤ n / (1 - 1/1.05) = 21 n sample-operations — a bounded, constant cost
 per saved sample (measured on 2 loaded cores: one evaluation 6 ms at 3000 samples, 17 ms at 40000;
-in all 20–70 µs per saved sample, against ~1 ms of stepping per sample for the N = 201 model at the
-default Δt and save interval); the first condition caps the number of evaluations at n/50. The price is
-latency: the run stops at most ``every_frac`` of its elapsed time (or 50 samples) after the moment
-it could first have been classified.
+in all 20–70 µs per saved sample, against ~1 ms of stepping per sample for the N = 201 model at
+Δt = 5e-3 and the default save interval); the first condition caps the number of evaluations at n/50.
+The price is latency: the run stops at most ``every_frac`` of its elapsed time (or 50 samples) after
+the moment it could first have been classified.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ from ..params import ParameterError
 from ._app import echo_json, main, use_file_backend
 from ._options import OutDir, apply, runner_options
 
-_FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16")
+_FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16", "3d")
 
 _FIGURE_OPTIONS = [
     click.option("--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"),
@@ -47,7 +47,8 @@ def _runner(fast, workers, scheduler, scheduler_file):
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
 def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
-    """Regenerate paper figure NUMBER from cached runs (computing the missing ones).
+    """Regenerate paper figure NUMBER from cached runs (computing the missing ones); NUMBER 3d is the
+    figure of the three-dimensional model (beyond the paper).
 
     Example: elastoquincke figure 6 --out figures/   (add --fast for a coarse version in seconds)
     """
@@ -57,7 +58,7 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
     runner = _runner(fast, workers, scheduler, scheduler_file)
     try:
         with sigterm_as_interrupt(), runner:
-            res = figure_module(int(number)).make(
+            res = figure_module(number).make(
                 Path(out), fast=fast, cache_dir=cache, runner=runner, progress=progress
             )
     except KeyboardInterrupt:
@@ -81,7 +82,7 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
     required=True,
     help="directory for the figures and index.html (created if missing)",
 )
-@click.option("--only", default=None, metavar="3,6,…", help="only these figures")
+@click.option("--only", default=None, metavar="3,6,…", help="only these figures (3d: the 3D model)")
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
 def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
@@ -95,11 +96,10 @@ def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progre
 
     figures = None
     if only:
-        try:
-            figures = [int(x) for x in only.split(",") if x.strip()]
-        except ValueError:
-            raise ParameterError(f"--only takes figure numbers like 3,6,16, got {only!r}") from None
-        bad = [f for f in figures if str(f) not in _FIGURES]
+        figures = [x.strip().lower() for x in only.split(",") if x.strip()]
+        if not figures:
+            raise ParameterError(f"--only takes figure numbers like 3,6,16,3d, got {only!r}")
+        bad = [f for f in figures if f not in _FIGURES]
         if bad:
             raise ParameterError(f"--only: no figure {bad[0]}; choose from {', '.join(_FIGURES)}")
     try:

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 
 from .._files import atomic_path
-from ..params import MOTIONS, Numerics, ParameterError, Params, load_toml, split_overrides
+from ..params import HYDRODYNAMICS, MOTIONS, Numerics, ParameterError, Params, load_toml, split_overrides
 from ._app import echo_json, main, use_file_backend
 from ._options import FINITE, GRID_POINTS, IMAGE, NONNEGATIVE, POSITIVE, OutDir, OutFile
 
@@ -25,6 +25,9 @@ _PARAM_FLAGS = [
     click.option("--no-filament", "no_filament", is_flag=True, help="a lone Quincke sphere"),
     click.option("--motion", type=click.Choice(MOTIONS), default=None,
                  help="planar (default, the paper) or 3d (unconstrained; needs --scheme paper)"),
+    click.option("--hydrodynamics", type=click.Choice(HYDRODYNAMICS), default=None,
+                 help="local (default, the paper's resistive-force drag) or rpy (interactions; "
+                 "planar, --scheme paper)"),
     click.option("--axial-drag/--no-axial-drag", "axial_drag", default=None,
                  help="3d: add the filament's rotational drag about its axis (default off: no twist)"),
     click.option("--clamp-angle", "clamp_angle", type=FINITE,
@@ -34,7 +37,7 @@ _PARAM_FLAGS = [
 ]
 _NUMERIC_FLAGS = [
     click.option("--n", type=GRID_POINTS, help="grid points on the filament N (default 201)"),
-    click.option("--dt", type=POSITIVE, help="time step (default 5e-3)"),
+    click.option("--dt", type=POSITIVE, help="time step (default: the scheme's, bdf2 0.025, paper 5e-3)"),
     click.option("--t-end", "t_end", type=POSITIVE, help="final time (default 100)"),
     click.option("--save-every", "save_every", type=POSITIVE,
                  help="time-series interval, a multiple of --dt (default 0.05)"),

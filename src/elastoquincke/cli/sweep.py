@@ -23,7 +23,7 @@ _AXES = [
     ("--S", "S", "permittivity ratio (default 0.84)"),
     ("--beta-p", "beta_p", "inextensibility penalty β_p (default 100)"),
     ("--n", "n", "grid points on the filament N (default 201)"),
-    ("--dt", "dt", "time step (default 5e-3)"),
+    ("--dt", "dt", "time step (default: the scheme's, bdf2 0.025, paper 5e-3)"),
     ("--t-end", "t_end", "final time (default 100)"),
     ("--save-every", "save_every", "time-series interval (default 0.05)"),
     ("--shape-every", "shape_every", "filament-shape interval (default 0.5)"),

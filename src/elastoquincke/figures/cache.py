@@ -79,7 +79,7 @@ def cache_root(cache_dir: str | Path | None = None) -> Path:
 class FigureOutput:
     """What ``make`` returns: the PNG, the numbers compared with the paper, notes (missing pieces)."""
 
-    figure: int
+    figure: int | str  #: the paper's number, or "3d" (beyond the paper)
     path: Path
     numbers: list[Number] = dataclasses.field(default_factory=list)
     notes: list[str] = dataclasses.field(default_factory=list)
@@ -204,7 +204,7 @@ def table_rows(table) -> list[dict[str, Any]]:
     return [dict(r) for r in table.to_dict("records")]
 
 
-def write_json(out_dir: Path, number: int, output: FigureOutput) -> Path:
+def write_json(out_dir: Path, number: int | str, output: FigureOutput) -> Path:
     path = Path(out_dir) / f"fig{number}.json"
     from ..sweep import _json_safe
 

@@ -5,10 +5,15 @@ from __future__ import annotations
 
 import dataclasses
 
-__all__ = ["FIGURES", "CAPTIONS", "PAPER_NUMBERS", "Number"]
+__all__ = ["FIGURES", "EXTRA_FIGURES", "ALL_FIGURES", "CAPTIONS", "EXTRA_CAPTIONS", "THREE_D_TEXT",
+           "PAPER_NUMBERS", "Number"]
 
 #: The paper's figures this package regenerates.
 FIGURES = (3, 4, 5, 6, 7, 8, 9, 13, 14, 16)
+#: Figures beyond the paper (named, not numbered): ``"3d"``, the three-dimensional model (issue 13).
+EXTRA_FIGURES = ("3d",)
+#: Every figure ``reproduce`` draws, the paper's first.
+ALL_FIGURES = FIGURES + EXTRA_FIGURES
 
 
 @dataclasses.dataclass
@@ -92,3 +97,38 @@ PAPER_NUMBERS: list[tuple[str, str, str]] = [
     ("16", "μ̆_cri1 (Ē=1.5, α=0.3)", "≈ 2513"),
     ("16", "μ̆_cri2 (Ē=1.5, α=0.3)", "≈ 4300"),
 ]
+
+
+#: Captions of the figures beyond the paper (ours, not quoted).
+EXTRA_CAPTIONS: dict[str, str] = {
+    "3d": "The three-dimensional model (issue 13). (a) End state of 3D simulations from a generic "
+    "perturbation of the stationary state (filled symbols) and of the planar runs of the same numerics "
+    "(open) over μ̄ at Ē = 1.2, 1.5, 1.7, α = 0.3, with the 3D stability results: the double Hopf point "
+    "μ̄_cri1 of the 3D step map (dashed), where the axial spinning is stable (green bar) and where the "
+    "unstable whirling exists (purple). (b) Leading growth rates: stationary state (in- and out-of-plane "
+    "blocks coincide: a double pair), axial spinning (< 0), out-of-plane Floquet exponents of the planar "
+    "beating and spinning (> 0). (c) Swimming speed of the selected 3D state beside the planar one "
+    "(Fig. 7b). (d), (e) One transient run, Ē = 1.5, μ̄ = 1000: filament shapes in 3D, and |Ω|, its "
+    "in-plane and out-of-plane parts and the tilt of the filament from E, with the largest Lyapunov "
+    "exponent.",
+}
+
+#: The text of the reproduce page's section on the three-dimensional model (numbers from
+#: docs/three_d.md; HTML-escaped when written).
+THREE_D_TEXT = (
+    "The paper restricts its equations to a plane and expects, without that constraint, “more complex "
+    "and diverse three-dimensional behaviours” (§6). The unconstrained model (Params(motion=\"3d\"), "
+    "docs/three_d.md) answers the question: in 3D the object does not keep its planar beating. With the "
+    "filament along the field the Hopf bifurcation is double (O(2) symmetry); its standing wave, the "
+    "planar beating, is unstable out of the plane (Floquet multipliers 1.65 at μ̄ = 650 up to 5×10⁶ per "
+    "period at μ̄ = 1000, Ē = 1.5, N = 31), its rotating wave, the whirling, is subcritical and unstable, "
+    "and the planar steady spinning is unstable out of the plane too. The one stable state is the axial "
+    "spinning: the filament perpendicular to E, straight, the composite turning about the filament's "
+    "axis at the lone sphere's rate (Ω·e_p = 0.78597 against κ√(Ē² − 1) = 0.78735 at Ē = 1.5, "
+    "Δt = 5×10⁻³), which an untwisted filament does not resist; it does not swim. Both methods agree: "
+    "every simulation past the planar onset, at Ē = 1.2, 1.5 and 1.7, ends in axial spinning, and the "
+    "stability tools find every planar and whirling state unstable and the axial spinning stable. Below "
+    "the onset the object is bistable (rest along E, or the axial spin beyond a critical tilt θ_c = 26° "
+    "at Ē = 1.5). The largest Lyapunov exponent of a run that leaves the plane is ≈ 0 once settled: not "
+    "chaotic."
+)

@@ -47,6 +47,7 @@ def thresholds_for(ctx, E: float):  # noqa: N803
         per_round=per_round,
         fit_points=fit_points,
         progress=ctx.progress,
+        stop="decided",  # regimes, Ω^mag and σ_r only: each run ends once its regime is decided
     )
 
 

@@ -64,7 +64,9 @@ def _rows_for_field(ctx, E: float, extra_mus=()):  # noqa: N803
     if not ctx.fast and res is None:
         mus += mu_grid_around(lsa_critical_mu(E, ALPHA), C_FACTORS, np.arange(300.0, 3001.0, 150.0))
     if mus:
-        pts = [Point.from_values({"E": E, "mu": m, "alpha": ALPHA, **ctx.numerics("sweep")}) for m in mus]
+        # 𝒰 over the last 5 periods of a converged cycle: each run ends once its regime is decided
+        num = {**ctx.numerics("sweep"), "stop": "decided"}
+        pts = [Point.from_values({"E": E, "mu": m, "alpha": ALPHA, **num}) for m in mus]
         got = ctx.rows(pts, desc=f"fig7 E={E:g}")
         rows += [got[p.key] for p in pts]
     uniq = {r["mu"]: r for r in rows}

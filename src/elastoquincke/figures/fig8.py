@@ -46,8 +46,10 @@ def make(out_dir, ctx) -> FigureOutput:
     numbers, notes = [], []
     colors = ("tab:blue", "tab:orange", "tab:green")
     for mu, col in zip(MUS, colors):
+        # regimes and Ω̄^mag only: each run ends once its regime is decided
         tab = ctx.sweep(
-            f"fig8-mu{mu:g}", {"E": list(fields_of[mu])}, {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8")}
+            f"fig8-mu{mu:g}", {"E": list(fields_of[mu])},
+            {"mu": mu, "alpha": ALPHA, **ctx.numerics("sweep8"), "stop": "decided"},
         )
         rows = table_rows(tab)
         E = np.array([r["E"] for r in rows])

@@ -31,7 +31,8 @@ the whole interaction enters the one coupled backward-Euler solve of step 2 of
 :class:`~.paper_numpy.PaperStepper`: nothing of it is explicit. (The linear model problem of
 :func:`~elastoquincke.physics.hydro.bending_amplification` shows why: the nonlocal remainder treated
 explicitly is unstable at the paper's Δt.) The matrix is dense ((2N+5)², O(N²) to assemble) and is
-solved by LU, O(N³); at the N of the paper (51–201) the solve costs about as much as the assembly.
+solved by LU, O(N³); up to N = 401 the assembly costs more than the solve (``docs/hydrodynamics.md``,
+``benchmarks/step_cost_hydro.py``).
 
 Inextensibility (an approximation, said plainly)
 ------------------------------------------------
@@ -77,7 +78,9 @@ class HydroPaperStepper(PaperStepper):
     ``params.hydrodynamics == "rpy"``, both off (the paper's model) for ``"local"``.
     """
 
-    model = "full-rpy"
+    #: the output layout (series, shapes) of the planar model with the filament; the registry's variant
+    #: name is "full-rpy" (:func:`~.registry.model_of`)
+    model = "full"
 
     def __init__(self, params: Params, numerics: Numerics, *, filament: str | None = None,
                  coupling: bool | None = None):
@@ -183,6 +186,17 @@ class HydroPaperStepper(PaperStepper):
         self.add_interactions(a, st, tension)
         u = lu_solve(lu_factor(a, check_finite=False), rhs, check_finite=False)
         return self._unpack(st, u, tension)
+
+
+    def diagnostics(self, st: State) -> dict[str, float]:
+        """:meth:`PaperStepper.diagnostics`; with the coupling on, ``torque_hydro`` is the hydrodynamic
+        torque on the sphere including the filament's flow, i.e. the one that balances the elastic
+        and electric torques in the step (not −η̄Ω of the isolated sphere), so the three still sum
+        to zero."""
+        d = super().diagnostics(st)
+        if self.coupling:
+            d["torque_hydro"] = -(d["torque_elastic"] + d["torque_electric"])
+        return d
 
 
 def build(params: Params, numerics: Numerics, backend: str | None = None) -> HydroPaperStepper:

@@ -415,7 +415,7 @@ def run_prescribed(
     """
     import xarray as xr
 
-    from .. import __version__
+    from .._version import __version__
     from ..result import Result
 
     delta, amplitude, sigma_i, params, numerics = _validate(

@@ -1,14 +1,16 @@
 """The time schemes of the simulator and :func:`make_stepper`, which builds the stepper of a run.
 
 One table, :data:`SCHEME_TABLE`, lists every scheme: its name, order in Δt, a one-line description,
-a stability hint for blow-up messages, and, per model variant, where its stepper is built (a
+a stability hint for blow-up messages, its default Δt, and, per model variant, where its stepper is built (a
 ``"module:function"`` path, imported only when a stepper is made). This module imports nothing but the
 standard library, so :mod:`elastoquincke.params` takes the allowed scheme names from it, and listing
 the schemes (``--help``, validation) never loads compiled kernels.
 
 Model variants: ``"full"`` — the sphere with its planar filament (``Params(filament=True)``);
 ``"particle"`` — the lone sphere (``Params(filament=False)``); ``"full3d"`` and ``"particle3d"`` — the
-same in three dimensions (``Params(motion="3d")``, :mod:`.three_d`); see :func:`model_of`.
+same in three dimensions (``Params(motion="3d")``, :mod:`.three_d`); ``"full-rpy"`` — the planar
+sphere and filament with hydrodynamic interactions (``Params(hydrodynamics="rpy")``,
+:mod:`.hydro_stepper`); see :func:`model_of`.
 
 A new scheme is one module with a ``build(params, numerics, backend)`` function that returns a stepper
 (the interface is described in ``docs/architecture.md``), one :class:`SchemeInfo` entry below, and a
@@ -22,11 +24,13 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from ..errors import ParameterError
+
 if TYPE_CHECKING:  # annotations only: params imports this module
     from ..params import Numerics, Params
 
 __all__ = ["SchemeInfo", "SCHEME_TABLE", "BACKENDS", "scheme_names", "scheme_info", "model_of",
-           "make_stepper"]
+           "make_stepper", "check_compatible"]
 
 #: Implementations a caller may ask for: ``"numba"`` — compiled kernels (the default; the paper
 #: scheme falls back to NumPy with a one-time warning when they cannot be compiled); ``"numpy"`` — the
@@ -55,6 +59,12 @@ class SchemeInfo:
     #: True: the step size is chosen by error control (``Numerics.rtol``, ``atol``); ``Numerics.dt`` is
     #: the first step, and one ``step`` of the stepper goes from one saved sample to the next
     adaptive: bool = False
+    #: The time step of ``Numerics(dt=None)`` (the default): the largest Δt at which the scheme meets
+    #: the accuracy targets of issue 12 (σ_r at Ē = 1.5, μ̄ = 635 within 0.5 %, the μ̄ = 825 limit
+    #: cycle's amplitude and period within 0.2 %, N = 201; benchmarks/work_precision.py), or its
+    #: stability limit; for an adaptive scheme the first step and the unit of its sample grid.
+    #: :class:`~elastoquincke.params.Numerics` lowers it to a divisor of ``save_every``.
+    default_dt: float = 5e-3
 
     def builder(self, model: str) -> Callable:
         """The stepper builder of this scheme for ``model`` (imports its module)."""
@@ -97,6 +107,9 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         order=2,
         description="second-order BDF with the tension solved together with the shape",
         builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build"},
+        # 0.025: σ_r 0.34 %, amplitude 0.045 %, period 0.051 % (0.03 meets them too, σ_r 0.498 %,
+        # but does not divide the default save_every = 0.05; 0.04 misses σ_r, 0.91 %)
+        default_dt=0.025,
     ),
     SchemeInfo(
         name="paper",
@@ -106,6 +119,7 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
                   "full3d": f"{_PKG}.three_d_fast:build", "particle3d": f"{_PKG}.three_d_fast:build",
                   "full-rpy": f"{_PKG}.hydro_stepper:build"},
         stability_hint=_paper_hint,
+        default_dt=5e-3,  # the paper's Δt, and β_p·Δt = 0.5 at β_p = 100 (its stability limit)
     ),
     SchemeInfo(
         name="bdf2-adaptive",
@@ -114,6 +128,7 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         builders={"full": f"{_PKG}.bdf2_adaptive:build"},
         stability_hint=_adaptive_hint,
         adaptive=True,
+        default_dt=5e-3,  # the first step with which its default rtol was measured
     ),
 )
 
@@ -156,7 +171,34 @@ def make_stepper(params: Params, numerics: Numerics, backend: str | None = None)
         raise ValueError(f"backend must be one of {', '.join(BACKENDS)} or None, got {backend!r}")
     info = scheme_info(numerics.scheme)
     if model_of(params) not in info.builders:
-        from ..params import check_compatible  # imported here: params imports this module
-
         check_compatible(params, numerics)  # ParameterError naming what is implemented
     return info.builder(model_of(params))(params, numerics, backend)
+
+
+def check_compatible(params: Params, numerics: Numerics) -> None:
+    """ParameterError unless ``params`` and ``numerics`` make a run together: the scheme
+    ``numerics.scheme`` has a stepper for the model of ``params``
+    (:func:`~elastoquincke.numerics.registry.model_of`; ``motion="3d"`` needs ``scheme="paper"``), and
+    the 3D-only initial conditions ``eps_P_out`` and ``phi0`` are left at 0 for a planar run (never
+    silently ignored)."""
+    if params.motion != "3d":
+        for name in ("eps_P_out", "phi0"):
+            if getattr(numerics, name) != 0.0:
+                raise ParameterError(f"{name} (3D initial condition) must be 0 with motion='planar', got "
+                                     f"{getattr(numerics, name):g}; pass motion='3d' (--motion 3d)")
+    info = scheme_info(numerics.scheme)
+    model = model_of(params)
+    if model in info.builders:
+        return
+    have = [name for name in scheme_names() if model in scheme_info(name).builders]
+    if params.hydrodynamics != "local":
+        raise ParameterError(
+            f"hydrodynamics={params.hydrodynamics!r} is not implemented for scheme={numerics.scheme!r} "
+            f"with the model {model!r} (implemented: "
+            f"{', '.join(f'scheme={n!r}' for n in have) or 'none for this model'}; "
+            "hydrodynamics='rpy' needs motion='planar', filament=True, scheme='paper')")
+    if params.motion == "3d" and have:
+        raise ParameterError(f"motion='3d' is implemented for scheme={' or '.join(map(repr, have))} only; "
+                             f"pass scheme={have[0]!r} (got scheme={numerics.scheme!r})")
+    raise ParameterError(f"scheme={numerics.scheme!r} has no stepper for the model {model!r} (schemes "
+                         f"with one: {', '.join(have) or 'none'})")

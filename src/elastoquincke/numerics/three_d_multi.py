@@ -14,6 +14,11 @@ The step reuses the one-filament stepper's assembly for each filament and solves
 (9 + 3N·K unknowns) with a general sparse LU: a correctness-first prototype for modest N (≈ 31–41),
 not wired into ``Params``, the file format or the registry. With one filament it is
 :class:`.three_d.ThreeDStepper` (same rows; the sparse solve changes the numbers at round-off level).
+
+Known limit: two filaments on one line through the centre (opposite radial clamps) are unstable at
+Δt = 5e-3 (Ē = 1.5, μ̄ = 800, N = 31: within t < 1 the tensions run to ±300 and the inextensibility
+error to 0.17) and stable at Δt = 1e-3 — the lagged tension (computed from r^k and U^k) is explicit
+in the axial motion they share. Filaments 90° apart are stable at Δt = 5e-3.
 """
 
 from __future__ import annotations
