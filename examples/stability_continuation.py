@@ -18,8 +18,8 @@ from elastoquincke.theory import dispersion
 E, alpha, n = 1.5, 0.3, 51
 mus = np.geomspace(300, 3000, 12)
 stationary = diagram.stationary_branch(E, alpha, mus, n)
-mu_c = linear.critical_mu(E, alpha, n)
-mu_lsa = dispersion.critical_mu(E, alpha, "leading-order")
+mu_c = linear.critical_mu1(E, alpha, n)
+mu_lsa = dispersion.critical_mu1(E, alpha, "leading-order")
 print(f"Hopf point mu_cri1: exact (N = {n}) {mu_c:.4g}, leading-order LSA (eq. hsig) {mu_lsa:.4g}")
 
 spinning = diagram.spinning_rows(E, alpha, 300.0, 3000.0, n)

@@ -9,6 +9,7 @@ import xarray as xr
 from click.testing import CliRunner
 
 from elastoquincke.cli import main
+from reference import MINIMAL_PERIOD_MU3000
 
 
 @pytest.fixture
@@ -45,7 +46,8 @@ def test_run_json_and_netcdf(runner, tmp_path):
     for k in ("regime", "omega_amplitude", "omega1_amplitude", "omega_mean", "period"):
         assert k in obj
     assert obj["regime"] == "oscillating"
-    assert obj["period"] == pytest.approx(45.0716, rel=1e-4)  # tests/test_minimal_sim.py limit cycle
+    # the μ̆ = 3000 limit cycle of tests/test_minimal_sim.py (source in tests/reference.py)
+    assert obj["period"] == pytest.approx(MINIMAL_PERIOD_MU3000, rel=1e-4)
     ds = xr.open_dataset(out, engine="h5netcdf")
     assert ds.attrs["model"] == "minimal" and ds.attrs["mu"] == 3000.0
     ds.close()

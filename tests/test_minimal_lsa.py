@@ -8,6 +8,7 @@ import pytest
 from elastoquincke.params import ParameterError, Params
 from elastoquincke.physics import minimal as phys
 from elastoquincke.theory import minimal_lsa as lsa
+from reference import MINIMAL_MU_CRI1
 
 CASES = [
     (1.5, 0.3, 200.0),
@@ -62,7 +63,7 @@ def test_critical_values_paper():
     assert c0 == pytest.approx(345, abs=1.0)
     assert c1 == pytest.approx(2513, rel=1e-3)
     assert c0 == pytest.approx(345.4506, abs=1e-3)  # our value, for regressions
-    assert c1 == pytest.approx(2514.2685, abs=1e-3)
+    assert c1 == pytest.approx(MINIMAL_MU_CRI1, abs=1e-3)
     # below cri0: two real decaying rates; between: complex pair with σ_r < 0; above cri1: σ_r > 0
     s_lo = lsa.growth_rates(Params(E=1.5, mu=0.9 * c0, alpha=0.3))
     assert np.all(s_lo.imag == 0) and np.all(s_lo.real < 0)

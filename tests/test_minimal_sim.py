@@ -22,9 +22,10 @@ from elastoquincke.minimal import (
 from elastoquincke.params import ParameterError, Params
 from elastoquincke.theory import minimal_lsa as lsa
 from elastoquincke.thresholds import find_mu_cri2
+from reference import MINIMAL_MU_CRI1 as MU_CRI1
+from reference import MINIMAL_MU_CRI2
 
 E, ALPHA = 1.5, 0.3
-MU_CRI1 = 2514.2685  # tests/test_minimal_lsa.py
 
 
 def P(mu, **kw):
@@ -217,7 +218,7 @@ def test_mu_cri2_bisection_and_hysteresis():
     # here a coarse bisection (tol 2) must bracket it. Hysteresis: at μ̆ = 4000 the paper's initial
     # state ends wiggling, a steadily spinning start stays spinning (bistable for μ̆_sn < μ̆ < μ̆_cri2).
     r = find_mu_cri2(E, ALPHA, lo=4300.0, hi=4500.0, tol=2.0, t_end=6000.0)
-    assert r.lo <= 4394.02 <= r.hi and r.hi - r.lo <= 2.0
+    assert r.lo <= MINIMAL_MU_CRI2 <= r.hi and r.hi - r.lo <= 2.0
     assert r.mu_cri2 == pytest.approx(4300, rel=0.03)  # the paper's value, to its rounding
     a = simulate_minimal(P(4000.0), t_end=5000.0, save_every=0.1)
     b = simulate_minimal(P(4000.0), t_end=1000.0, save_every=0.1, initial="spinning")
@@ -229,7 +230,7 @@ def test_mu_cri2_bisection_and_hysteresis():
 def test_period_diverges_logarithmically_at_cri2():
     # heteroclinic (saddle-loop) signature: T = a − b ln(μ̆_cri2 − μ̆) with b = 2/λ_u of the saddle
     # spinning state (two saddle passages per period). Measured b = 33.06 vs 2/λ_u = 33.15 (0.3 %).
-    mu_c = 4394.02
+    mu_c = MINIMAL_MU_CRI2
     delta = np.array([10.0, 1.0, 0.1])
     T = []
     for dlt in delta:

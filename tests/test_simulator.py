@@ -13,6 +13,7 @@ import pytest
 
 from elastoquincke import Numerics, Params, simulate
 from elastoquincke.numerics.stepper import make_stepper
+from reference import E_CRI_ROD_ALPHA03
 
 E, ALPHA = 1.5, 0.3
 
@@ -66,7 +67,7 @@ def test_rigid_limit_threshold(field, spins):
     if spins:
         # Appendix C table: α = 0.3 → Ē_cri^rod = 1.803 < 2.0, so the stiff object spins; the rigid-rod
         # rate κ√(Ē²/(1+F) − 1) = 0.338 (1+F = 1.803²); 1% allows the N = 31 / Δt = 5e-3 error.
-        rod_rate = Params(E=field, mu=1, alpha=ALPHA).kappa * math.sqrt(field**2 / 1.803**2 - 1.0)
+        rod_rate = Params(E=field, mu=1, alpha=ALPHA).kappa * math.sqrt(field**2 / E_CRI_ROD_ALPHA03**2 - 1.0)
         assert abs(om[-1]) == pytest.approx(rod_rate, rel=1e-2)
         assert np.std(om[-200:]) < 1e-6 * abs(om[-1])  # steady
     else:

@@ -258,3 +258,13 @@ def test_simulations_below_onset_agree_with_the_critical_tilt():
     assert math.acos(rest.e_p[2]) == pytest.approx(0.40, abs=0.01)
     assert np.linalg.norm(spin.omega) == pytest.approx(0.785970, abs=1e-5)
     assert abs(spin.e_p[2]) < 1e-4
+
+
+def test_the_reduced_map_refuses_an_offset_clamp():
+    # The reduction removes the spin angle about e_p, a symmetry only of the radial clamp
+    # (docs/three_d.md, "What restores the oscillation"): an offset clamp must be refused, not reduced.
+    from elastoquincke.stability.three_d import Reduced3DMap
+
+    p = Params(E=1.5, mu=700.0, alpha=0.3, motion="3d", clamp_angle=0.2)
+    with pytest.raises(ParameterError, match="radial clamp"):
+        Reduced3DMap(p, 21)

@@ -8,6 +8,7 @@ import pytest
 from elastoquincke.params import Params
 from elastoquincke.stability import linear, stepmap
 from elastoquincke.stability.dae import CorotatingDAE, LabDAE
+from reference import MU_CRI1_EXACT_N201
 
 P635 = Params(E=1.5, mu=635.0, alpha=0.3)
 
@@ -110,19 +111,19 @@ def test_step_map_neutral_modes():
 
 def test_critical_mu_and_its_convergence():
     info = {}
-    mu51 = linear.critical_mu(1.5, 0.3, 51, info=info)
+    mu51 = linear.critical_mu1(1.5, 0.3, 51, info=info)
     sig, _ = linear.leading_eigenvalue(Params(E=1.5, mu=mu51, alpha=0.3), 51)
     # sigma_r = 0 at mu_cri1 (root-finder tolerance 1e-7 relative in mu: |sigma_r| < 1e-8)
     assert abs(sig.real) < 1e-8
     # the crossing is a Hopf point (a complex pair, sigma_i > 0) and info reports the tracked eigenvalue
     # there (within the root tolerance, rel 1e-4); the coarse estimate (N = 41) lies inside the +-5 %
-    # bracket that step 2 of critical_mu starts from (its docstring)
+    # bracket that step 2 of critical_mu1 starts from (its docstring)
     assert info["sigma_i"] > 0.1
     assert info["sigma_i"] == pytest.approx(abs(sig.imag), rel=1e-4)
     assert abs(info["mu_coarse"] / mu51 - 1.0) < 0.05
     # between 51 and 201 points mu_cri1 moves by < 1 % (docs/stability.md: 625.26, 624.06, 623.75)
-    mu201 = linear.critical_mu(1.5, 0.3, 201)
-    assert mu201 == pytest.approx(623.75, abs=0.05)  # N = 201 value of docs/stability.md
+    mu201 = linear.critical_mu1(1.5, 0.3, 201)
+    assert mu201 == pytest.approx(MU_CRI1_EXACT_N201, abs=0.05)  # N = 201 value of docs/stability.md
     assert abs(mu51 - mu201) / mu201 < 0.01
 
 
@@ -131,4 +132,4 @@ def test_exact_model_of_the_critical_command():
 
     # `critical --model exact` is the exact discretised stability at its default N = 201
     # (docs/stability.md: mu_cri1 = 623.75 at E = 1.5, alpha = 0.3)
-    assert CRITICAL_MODELS["exact"](1.5, 0.3) == pytest.approx(623.75, abs=0.05)
+    assert CRITICAL_MODELS["exact"](1.5, 0.3) == pytest.approx(MU_CRI1_EXACT_N201, abs=0.05)

@@ -13,6 +13,7 @@ from elastoquincke.cli import main
 from elastoquincke.numerics.paper_numpy import PaperStepper
 from elastoquincke.params import Numerics, Params
 from elastoquincke.stability import periodic
+from reference import MU_CRI1_EXACT_N201, SPINNING_FOLD_MU_N31
 
 
 def _run(p, n, dt, t_end, st=None):
@@ -79,7 +80,8 @@ def test_cli_stability_json():
 def test_cli_critical_exact():
     r = CliRunner().invoke(main, ["critical", "--model", "exact", "--E", "1.5", "--alpha", "0.3", "--json"])
     assert r.exit_code == 0, r.output
-    assert json.loads(r.output)["mu_cri1"] == pytest.approx(623.75, abs=0.05)  # N = 201, docs/stability.md
+    # N = 201, docs/stability.md
+    assert json.loads(r.output)["mu_cri1"] == pytest.approx(MU_CRI1_EXACT_N201, abs=0.05)
 
 
 def test_cli_continue_writes_branches(tmp_path):
@@ -90,7 +92,7 @@ def test_cli_continue_writes_branches(tmp_path):
                                   "--plot", str(png), "--json"])
     assert r.exit_code == 0, r.output
     summary = json.loads(r.output)
-    assert summary["spinning_fold_mu"] == pytest.approx(1420.48, rel=1e-4)  # N = 31
+    assert summary["spinning_fold_mu"] == pytest.approx(SPINNING_FOLD_MU_N31, rel=1e-4)  # N = 31
     import xarray as xr
 
     ds = xr.open_dataset(out, engine="h5netcdf")

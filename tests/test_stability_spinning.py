@@ -10,6 +10,7 @@ import pytest
 
 from elastoquincke.params import Params
 from elastoquincke.stability import periodic, spinning
+from reference import SPINNING_FOLD_MU_N31
 
 N = 41
 P2000 = Params(E=1.5, mu=2000.0, alpha=0.3)
@@ -73,7 +74,8 @@ def test_spinning_branch_folds_with_a_zero_eigenvalue():
     f = folds[0]
     # saddle-node: a real eigenvalue through zero at the fold (located by Brent on d mu/ds: |sigma| < 1e-6)
     assert abs(f.info["eig"][0]) < 1e-6
-    assert f.info["mu"] == pytest.approx(1420.48, rel=1e-4)  # N = 31 (CLI run, docs/stability.md)
+    # N = 31 (CLI run, docs/stability.md)
+    assert f.info["mu"] == pytest.approx(SPINNING_FOLD_MU_N31, rel=1e-4)
     # beyond the fold the branch is unstable (one real positive eigenvalue)
     after = [p for p in br.points if p.tangent[-1] > 0 and p.info["mu"] > 1.05 * f.info["mu"]]
     assert after and all(p.info["eig"][0].real > 0 and p.info["eig"][0].imag == 0 for p in after)

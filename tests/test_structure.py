@@ -242,7 +242,7 @@ LAYERS = [
     ("result", ["result"]),
     ("physics", ["physics"]),
     ("numerics", ["numerics"]),
-    ("run control and files", ["io", "simulation"]),
+    ("run control and files", ["io", "simulation", "numerics.prescribed"]),
     ("theory", ["theory"]),
     ("minimal model", ["minimal"]),
     ("stability", ["stability"]),

@@ -17,7 +17,7 @@ from elastoquincke.thresholds import (
     _Job,
     _with_stop,
     amplitude_fit,
-    critical_mu_growth,
+    critical_mu1_from_growth,
     find_bracket,
     refine_brackets,
     seed_brackets,
@@ -155,13 +155,13 @@ def test_stop_enters_the_base_only_when_not_default():
 def test_seeded_growth_search_matches_the_blind_one_in_fewer_runs(tmp_path):
     # Simulations at N = 21 (bdf2, Δt = 0.01, t = 300; the fast figures' sweep numerics), Ē = 1.5,
     # α = 0.3. The seed is the exact μ̄_cri1 = 633.41 of the discretised model at N = 21
-    # (stability.linear.critical_mu). Within about 1 % of μ̄_cri1 a growing run of t = 300 grows by
+    # (stability.linear.critical_mu1). Within about 1 % of μ̄_cri1 a growing run of t = 300 grows by
     # less than a factor e and its σ_r cannot be fitted, so the tolerance (26) and the seed half-width
     # (2 %) keep both searches out of that band: the blind search bisects [400, 1000] five times.
     base = dict(E=1.5, alpha=0.3, n=21, dt=1e-2, t_end=300.0, save_every=0.05, shape_every=10.0)
     kw = dict(base=base, rounds=12, mu_tol=26.0, seed_delta=0.02)
-    blind, rows_b = critical_mu_growth([400.0, 1000.0], store=tmp_path / "b", seed=False, **kw)
-    seeded, rows_s = critical_mu_growth([400.0, 1000.0], store=tmp_path / "s", **kw)
+    blind, rows_b = critical_mu1_from_growth([400.0, 1000.0], store=tmp_path / "b", seed=False, **kw)
+    seeded, rows_s = critical_mu1_from_growth([400.0, 1000.0], store=tmp_path / "s", **kw)
     assert seeded.seed == pytest.approx(633.41, abs=0.01) and "exact stability" in seeded.seed_source
     (lo, hi), (blo, bhi) = seeded.bracket, blind.bracket
     assert hi - lo <= 26.0 and bhi - blo <= 26.0 and max(lo, blo) <= min(hi, bhi)
@@ -177,7 +177,7 @@ def test_seeded_growth_search_matches_the_blind_one_in_fewer_runs(tmp_path):
     assert near["stopped_when_decided"] == "" and math.isnan(near["t_stopped"]) and near["t_reached"] == 300.0
     # without a grid the two seeded runs (cached now) are the whole search; the seed is cached too
     assert len(list((tmp_path / "s" / "seeds").glob("*.json"))) == 1
-    alone, rows_a = critical_mu_growth([], store=tmp_path / "s", **kw)
+    alone, rows_a = critical_mu1_from_growth([], store=tmp_path / "s", **kw)
     assert alone.bracket == seeded.bracket and len(rows_a) == 2 and alone.seed == seeded.seed
 
 

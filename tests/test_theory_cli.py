@@ -7,6 +7,7 @@ from click.testing import CliRunner
 
 from elastoquincke.cli import main
 from elastoquincke.theory import dispersion
+from reference import E_CRI_ROD_ALPHA03, MU_CRI1_FULL_LSA, MU_CRI1_LEADING_ORDER
 
 
 @pytest.fixture
@@ -46,9 +47,9 @@ def test_lsa_range_and_plot(run, tmp_path):
 
 def test_critical(run, tmp_path):
     out = _json(run("critical", "--E", "1.5", "--alpha", "0.3", "--json"))
-    assert out["mu_cri1"] == pytest.approx(453.617, rel=1e-4)
+    assert out["mu_cri1"] == pytest.approx(MU_CRI1_LEADING_ORDER, rel=1e-4)
     out = _json(run("critical", "--E", "1.5", "--alpha", "0.3", "--model", "full", "--json"))
-    assert out["mu_cri1"] == pytest.approx(623.65, rel=1e-4)
+    assert out["mu_cri1"] == pytest.approx(MU_CRI1_FULL_LSA, rel=1e-4)
     png = tmp_path / "crit.png"
     out = _json(run("critical", "--E", "1.3,1.5", "--alpha", "0.3,0.4", "--json", "--plot", str(png)))
     assert len(out["rows"]) == 4 and png.stat().st_size > 1000
@@ -65,7 +66,7 @@ def test_critical_dispatches_through_its_model_table(run, monkeypatch):
 
 def test_rigid_rod(run):
     out = _json(run("rigid-rod", "--alpha", "0.3", "--json"))
-    assert round(out["E_cri"], 3) == 1.803  # Appendix C table
+    assert round(out["E_cri"], 3) == E_CRI_ROD_ALPHA03  # Appendix C table
     out = _json(run("rigid-rod", "--alpha", "0.3", "--E", "2.0", "--json"))
     assert out["omega"] > 0 and out["regime"] == "spinning"
 

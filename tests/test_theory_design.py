@@ -29,7 +29,7 @@ def test_example_groups_by_hand():
     assert r.alpha == pytest.approx(0.3) and r.eps == pytest.approx(0.01)
     assert r.behaviour == "self-oscillating" and r.regime == "oscillating"
     assert "mu_cri2" in r.note
-    assert r.mu_cri1 == pytest.approx(dispersion.critical_mu(r.E, r.alpha, "full", R=r.R, S=r.S), rel=1e-9)
+    assert r.mu_cri1 == pytest.approx(dispersion.critical_mu1(r.E, r.alpha, "full", R=r.R, S=r.S), rel=1e-9)
 
 
 def test_behaviours():

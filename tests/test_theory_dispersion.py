@@ -7,6 +7,7 @@ import pytest
 
 from elastoquincke.params import ParameterError, Params
 from elastoquincke.theory import dispersion, ehd, rigid_rod
+from reference import MU_CRI1_FULL_LSA
 
 P_REF = Params(E=1.5, mu=635, alpha=0.3)
 
@@ -81,7 +82,7 @@ def test_oscillatory_root_tends_to_neutral_mode_at_large_mu():
 
 @pytest.mark.parametrize("model", dispersion.MODELS)
 def test_critical_mu_is_a_zero_of_sigma_r(model):
-    mu_c = dispersion.critical_mu(1.5, 0.3, model)
+    mu_c = dispersion.critical_mu1(1.5, 0.3, model)
     # sigma_r(mu_cri1) = 0 (abs 1e-9), negative just below, positive just above (§4.3 definition)
     assert abs(dispersion.lsa_sigma(1.5, 0.3, mu_c, model).real) < 1e-9
     assert dispersion.lsa_sigma(1.5, 0.3, 0.98 * mu_c, model).real < 0
@@ -95,10 +96,10 @@ def test_critical_mu_values():
     # measured by this code (docs/theory.md): leading-order 453.6, full 623.6 at (E, alpha) = (1.5, 0.3).
     # Paper §3 simulations: stationary at mu = 600, oscillating at 635, so mu_cri1 in (600, 635):
     # the full model falls inside, the paper's leading-order LSA 25 % below (rel 1e-3 on our values)
-    lo = dispersion.critical_mu(1.5, 0.3, "leading-order")
-    full = dispersion.critical_mu(1.5, 0.3, "full")
+    lo = dispersion.critical_mu1(1.5, 0.3, "leading-order")
+    full = dispersion.critical_mu1(1.5, 0.3, "full")
     assert lo == pytest.approx(453.62, rel=1e-3)
-    assert full == pytest.approx(623.65, rel=1e-3)
+    assert full == pytest.approx(MU_CRI1_FULL_LSA, rel=1e-3)
     assert 600 < full < 635
 
 
@@ -115,13 +116,13 @@ def test_fig13_trends():
 def test_fig14_trend():
     # Fig. 14: mu_cri1 decreases with E (alpha = 0.3, leading-order and full)
     for model in dispersion.MODELS:
-        vals = [dispersion.critical_mu(E, 0.3, model) for E in (1.2, 1.4, 1.6)]
+        vals = [dispersion.critical_mu1(E, 0.3, model) for E in (1.2, 1.4, 1.6)]
         assert vals[0] > vals[1] > vals[2]
 
 
 def test_no_crossing_gives_nan():
     # full model above the rigid-rod threshold (alpha = 0.5: E_cri^rod = 1.348): no oscillatory root
-    assert math.isnan(dispersion.critical_mu(1.5, 0.5, "full"))
+    assert math.isnan(dispersion.critical_mu1(1.5, 0.5, "full"))
     assert np.isnan(dispersion.lsa_sigma(1.5, 0.5, 100.0, "full").real)
 
 

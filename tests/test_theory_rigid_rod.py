@@ -6,10 +6,11 @@ import pytest
 from scipy.optimize import brentq
 
 from elastoquincke.theory import quincke, rigid_rod
+from reference import E_CRI_ROD_ALPHA03
 
 
-@pytest.mark.parametrize("alpha, expected", [(0.1, 5.278), (0.3, 1.803), (0.5, 1.348), (0.7, 1.202),
-                                             (0.9, 1.136)])
+@pytest.mark.parametrize("alpha, expected", [(0.1, 5.278), (0.3, E_CRI_ROD_ALPHA03), (0.5, 1.348),
+                                             (0.7, 1.202), (0.9, 1.136)])
 def test_appendix_c_table(alpha, expected):
     # Appendix C, table Ecri_rod (eps = 0.01): 3 decimals
     assert round(rigid_rod.critical_field(alpha, 0.01), 3) == expected

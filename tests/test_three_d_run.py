@@ -23,6 +23,7 @@ from elastoquincke.params import ParameterError, check_compatible
 from elastoquincke.simulation import resume
 from elastoquincke.sweep.points import point_key
 from elastoquincke.theory import rigid_rod
+from reference import E_CRI_ROD_ALPHA03
 
 P_OSC = Params(E=1.5, mu=635.0, alpha=0.3)
 NM = Numerics(scheme="paper", n=21, dt=2e-3, t_end=1.0, save_every=0.1, shape_every=0.5)
@@ -178,13 +179,13 @@ def test_rigid_limit_threshold_in_3d(field):
     # twist (axial_drag off) it ends spinning about the filament axis at the lone-sphere rate
     # κ√(Ē² − 1) (the filament resists no rotation about its own axis; docs/three_d.md), 0.3 % being
     # the O(Δt) error of the scheme at Δt = 5e-3 (measured 1.8e-3).
-    assert rigid_rod.critical_field(0.3) == pytest.approx(1.803, abs=1e-3)
+    assert rigid_rod.critical_field(0.3) == pytest.approx(E_CRI_ROD_ALPHA03, abs=1e-3)
     p = Params(E=field, mu=1.0, alpha=0.3, motion="3d")
     r = simulate(p, Numerics(scheme="paper", n=31, dt=5e-3, t_end=150.0, eps_P=1e-2, eps_P_out=1e-2,
                              phi0=0.7))
     s = r.summary()
     assert r.status == "completed"
-    if field < 1.803:
+    if field < E_CRI_ROD_ALPHA03:
         assert s["regime"] == "stationary", s["reason"]
     else:
         assert s["regime"] == "axial-spinning", s["reason"]

@@ -347,8 +347,28 @@ def _stop_rule(numerics, writer, st, path):
     return rule
 
 
+def _run_prebuilt(stepper, numerics: Numerics, writer, *, callback=None, stop_wall_time=None) -> Result:
+    """Run a stepper built elsewhere, in memory, with the loop of :func:`simulate`.
+
+    For a model that is not a :class:`Params` run of :func:`make_stepper`: the prescribed-oscillation
+    run (:func:`~elastoquincke.numerics.prescribed.run_prescribed`). ``stepper`` has ``params``,
+    ``model``, ``initial_state``, ``step`` (or ``advance``) and ``diagnostics`` (or ``record``);
+    ``writer`` takes the records (:func:`_record`) as :class:`~elastoquincke.io.MemoryWriter` does
+    (``append``, ``append_shape``, ``checkpoint``, ``attrs``, ``finish(status, message) -> Dataset``).
+    The same blow-up checks, steps per call, Ctrl-C handling (status ``"interrupted"``, the samples so
+    far kept) and :class:`Result` as :func:`simulate`; nothing to resume (no file).
+    """
+    st = stepper.initial_state()
+    writer.append(_record(stepper, st))
+    if _has_shapes(stepper):
+        writer.append_shape(st.t, st.r)
+    writer.checkpoint(st, force=True)
+    return _run(stepper, st, writer, numerics, False, stop_wall_time, callback, None,
+                resumable=False).result()
+
+
 def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path, *,
-         wall_before: float = 0.0) -> RunOutcome:
+         wall_before: float = 0.0, resumable: bool = True) -> RunOutcome:
     params = stepper.params
     n_steps = numerics.n_steps
     save_stride, shape_stride = numerics.save_stride, numerics.shape_stride
@@ -415,7 +435,9 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
     except KeyboardInterrupt as exc:
         status = "interrupted"
         why = str(exc) or "interrupted"
-        message = f"{why} at t = {good.t:.6g}; continue with resume() / --resume"
+        message = f"{why} at t = {good.t:.6g}"
+        if resumable:
+            message += "; continue with resume() / --resume"
     finally:
         if bar is not None:
             bar.n = round(good.t, 10)  # set, not update(): close() then prints the final line only once

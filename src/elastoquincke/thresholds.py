@@ -24,7 +24,7 @@ Method
    oscillating points in (μ̄_cri1, (1 + fit_span) μ̄_cri1] (``fit_points`` extra runs are made there
    when too few exist), giving an extrapolated μ̄_cri1 with its standard error and the fit's R².
 
-:func:`critical_mu_growth` finds μ̄_cri1 from the sign change of the simulated growth rate alone
+:func:`critical_mu1_from_growth` finds μ̄_cri1 from the sign change of the simulated growth rate alone
 (Figs. 13–14: the paper's bisection on σ_r), with linear interpolation of σ_r in the final bracket.
 Every run is a sweep point, so all of this is cached and restartable like a sweep.
 
@@ -32,7 +32,7 @@ Seeded searches (``seed=True``, the default of both functions)
 --------------------------------------------------------------
 The project already knows where the thresholds of the discretised model are, so the runs need not
 search blind: μ̄_cri1 is where the exact stability of the discretised stationary state changes sign
-(:func:`elastoquincke.stability.linear.critical_mu` at the runs' N), and μ̄_cri2 is the fold μ̄_sn of
+(:func:`elastoquincke.stability.linear.critical_mu1` at the runs' N), and μ̄_cri2 is the fold μ̄_sn of
 the steadily spinning branch (:func:`elastoquincke.stability.diagram.spinning_rows`, pseudo-arclength
 continuation at the runs' N; at Ē = 1.5, α = 0.3 the end of the oscillation is a saddle-node on the
 invariant cycle, so μ̄_cri2 = μ̄_sn, docs/stability.md). :func:`seed_brackets` runs the two points
@@ -90,7 +90,7 @@ __all__ = [
     "find_bracket",
     "amplitude_fit",
     "locate_thresholds",
-    "critical_mu_growth",
+    "critical_mu1_from_growth",
     "refine_brackets",
     "Cri2Result",
     "find_mu_cri2",
@@ -456,7 +456,7 @@ def threshold_seeds(
 ) -> tuple[dict[str, float], dict[str, str]]:
     """The known values of the thresholds at ``base`` (``E``, ``alpha``, ``n`` …) and their sources.
 
-    ``mu_cri1``: :func:`elastoquincke.stability.linear.critical_mu` — σ_r = 0 of the exact
+    ``mu_cri1``: :func:`elastoquincke.stability.linear.critical_mu1` — σ_r = 0 of the exact
     discretised stationary state at the runs' N (``base["n"]``, default 201). ``mu_cri2``: the fold
     μ̄_sn of the stable spinning branch (:func:`elastoquincke.stability.diagram.spinning_rows`,
     continued down from ``spinning_mu`` — a μ̄ where the runs spin; when the spinning state cannot
@@ -474,10 +474,10 @@ def threshold_seeds(
         return values, {w: "no filament: no threshold" for w in which}
     cri1 = math.nan
     if "mu_cri1" in which or ("mu_cri2" in which and (spinning_mu is None or below_mu is None)):
-        from .stability.linear import critical_mu
+        from .stability.linear import critical_mu1
 
         try:
-            cri1 = float(critical_mu(E, alpha, n, **kw))
+            cri1 = float(critical_mu1(E, alpha, n, **kw))
         except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
             sources["mu_cri1"] = f"exact stability failed: {exc}"
         else:
@@ -735,7 +735,7 @@ def locate_thresholds(
             runner.close()
 
 
-def critical_mu_growth(
+def critical_mu1_from_growth(
     mus: Sequence[float],
     *,
     base: Mapping[str, Any],
@@ -761,7 +761,7 @@ def critical_mu_growth(
     _check("seed_delta", _number("seed_delta", seed_delta, "seed bracket half-width"),
            "seed bracket half-width", gt=0, lt=1)
     if not list(mus) and (seed is False or seed is None or int(rounds) <= 0):
-        raise ParameterError("critical_mu_growth needs mus (a grid) unless it is seeded and refines "
+        raise ParameterError("critical_mu1_from_growth needs mus (a grid) unless it is seeded and refines "
                              "(rounds > 0)")
     own = runner is None
     runner = runner or SweepRunner(1)
@@ -781,6 +781,9 @@ def critical_mu_growth(
     finally:
         if own:
             runner.close()
+
+
+critical_mu_growth = critical_mu1_from_growth  # former name
 
 
 # --------------------------------------------------------------------------------------------------

@@ -56,18 +56,9 @@ def _extra(eps, R, S) -> dict:
 def _save_figure_to(path: str, draw) -> None:
     """``draw(tmp)`` saves the figure to a temporary file beside ``path`` (same extension, so that
     matplotlib picks the format), which is then renamed onto ``path``: the figure is whole or absent."""
-    import os
-    import uuid
-    from pathlib import Path
-
     use_file_backend()
-    target = Path(path)
-    tmp = target.parent / f".{target.stem}.{uuid.uuid4().hex[:8]}{target.suffix}"
-    try:
+    with atomic_path(path, keep_suffix=True) as tmp:
         draw(str(tmp))
-        os.replace(tmp, target)
-    finally:
-        tmp.unlink(missing_ok=True)
 
 
 @main.group()

@@ -166,7 +166,7 @@ def continue_command(E, alpha, mu, branch, n, dt, points, mu_start, sim_points, 
         summary["spinning_points"] = len(res["rows"])
     if "periodic" in names:
         if mu_c is None:
-            mu_c = linear.critical_mu(E_v, a_v, n, **kw)
+            mu_c = linear.critical_mu1(E_v, a_v, n, **kw)
             summary["mu_cri1"] = mu_c
         if not math.isfinite(mu_c):
             raise ParameterError("no Hopf point (mu_cri1) for these E, alpha: no periodic branch")
@@ -230,12 +230,12 @@ def critical_table(alphas=(0.2, 0.3, 0.4, 0.5), Es=(1.1, 1.2, 1.3, 1.4, 1.5, 1.6
             row = {"alpha": a, "E": E}
             for n in ns:
                 t0 = time.perf_counter()
-                row[f"N={n}"] = linear.critical_mu(E, a, n)
+                row[f"N={n}"] = linear.critical_mu1(E, a, n)
                 row[f"t{n} [s]"] = time.perf_counter() - t0
             fin = [row[f"N={n}"] for n in ns]
             if len(ns) >= 3 and all(math.isfinite(x) for x in fin):
                 row["extrap."] = fin[-1] + (fin[-1] - fin[-2]) / 3.0  # second order in h
-            row["LSA (eq. hsig)"] = dispersion.critical_mu(E, a, "leading-order")
+            row["LSA (eq. hsig)"] = dispersion.critical_mu1(E, a, "leading-order")
             rows.append(row)
             if echo:
                 echo(_markdown([row]).splitlines()[-1])

@@ -109,20 +109,6 @@ def _config_base(config: str | None) -> dict:
     return {**params, **numerics}
 
 
-def _sigterm_as_interrupt() -> None:
-    """SIGTERM raises ``KeyboardInterrupt`` from now on (kept for ``cli/figures.py``; the sweep
-    commands use :func:`elastoquincke._signals.sigterm_as_interrupt` around their work)."""
-    import signal
-
-    def handler(signum, frame):
-        raise KeyboardInterrupt("terminated by signal")
-
-    try:
-        signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not in the main thread
-        pass
-
-
 def _interrupted_message(exc: BaseException, out, what: str, command: str) -> str:
     """What a stopped sweep says: what is kept and how to continue it (never ``--resume``, which
     continues a single run)."""

@@ -38,24 +38,24 @@ def _params(E, mu, alpha, eps, R, S) -> Params:
 
 def _lsa_critical(model: str):
     def fn(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None, S: float | None = None):
-        from ..theory.dispersion import critical_mu
+        from ..theory.dispersion import critical_mu1
 
-        return critical_mu(E, alpha, model, eps=eps, R=R, S=S)
+        return critical_mu1(E, alpha, model, eps=eps, R=R, S=S)
 
     return fn
 
 
 def _exact_critical(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
                     S: float | None = None) -> float:
-    from ..stability.linear import critical_mu_exact
+    from ..stability.linear import critical_mu1_exact
 
-    return critical_mu_exact(E, alpha, eps=eps, R=R, S=S)
+    return critical_mu1_exact(E, alpha, eps=eps, R=R, S=S)
 
 
 #: The models of ``critical --model``, in one place: name → fn(E, alpha, *, eps, R, S) -> μ̄_cri1.
-#: "leading-order" and "full": the LSA (:func:`elastoquincke.theory.dispersion.critical_mu`, eq. hsig);
+#: "leading-order" and "full": the LSA (:func:`elastoquincke.theory.dispersion.critical_mu1`, eq. hsig);
 #: "exact": the exact stability of the discretised model
-#: (:func:`elastoquincke.stability.linear.critical_mu_exact`). Imported only when used.
+#: (:func:`elastoquincke.stability.linear.critical_mu1_exact`). Imported only when used.
 CRITICAL_MODELS = {
     "leading-order": _lsa_critical("leading-order"),
     "full": _lsa_critical("full"),
@@ -99,7 +99,7 @@ def lsa_command(E, alpha, mu, model, plot_file, eps, R, S, as_json):
             "W": r.W if r else math.nan,
         })
     if plot_file:
-        mu_c = dispersion.critical_mu(E_v, a_v, model, eps=eps_v, R=R_v, S=S_v,
+        mu_c = dispersion.critical_mu1(E_v, a_v, model, eps=eps_v, R=R_v, S=S_v,
                                       mu_range=(min(mus), max(mus)))
         _plot_sigma(plot_file, rows, mu_c, E_v, a_v, model)
     if as_json:

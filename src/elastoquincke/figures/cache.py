@@ -232,11 +232,11 @@ def timed(fn):
 
 
 def lsa_critical_mu(E: float, alpha: float, model: str = "full") -> float:  # noqa: N803
-    """μ̄_cri1 of the LSA, :func:`elastoquincke.theory.dispersion.critical_mu` (NaN where it has no
+    """μ̄_cri1 of the LSA, :func:`elastoquincke.theory.dispersion.critical_mu1` (NaN where it has no
     root)."""
     from ..theory import dispersion
 
-    return float(dispersion.critical_mu(E, alpha, model))
+    return float(dispersion.critical_mu1(E, alpha, model))
 
 
 def mu_grid_around(mu_c: float, factors: Sequence[float], fallback: Sequence[float]) -> list[float]:

@@ -1,6 +1,6 @@
 """Fig. 14: μ̄_cri1 against Ē for α = 0.2 (circles), 0.3 (squares), 0.4 (diamonds), 0.5 (triangles):
 LSA (hollow, eq. hsig) and simulations (filled: bisection on the sign of the fitted growth rate,
-:func:`elastoquincke.thresholds.critical_mu_growth`). Beyond the paper, when
+:func:`elastoquincke.thresholds.critical_mu1_from_growth`). Beyond the paper, when
 :mod:`elastoquincke.stability` is installed: the exact μ̄_cri1 of the discretised model (crosses)."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import math
 
 import numpy as np
 
-from ..thresholds import critical_mu_growth
+from ..thresholds import critical_mu1_from_growth
 from .cache import FigureOutput, lsa_critical_mu, mu_grid_around
 from .cache import timed as _timed
 from .captions import Number
@@ -70,7 +70,7 @@ def make(out_dir, ctx) -> FigureOutput:
             ex = []
             for E in Es:
                 try:
-                    ex.append(float(exact.critical_mu(E, alpha, n=101)))
+                    ex.append(float(exact.critical_mu1(E, alpha, n=101)))
                 except (RuntimeError, np.linalg.LinAlgError) as exc:  # no bracket / failed eigen-solve
                     notes.append(f"exact mu_cri1 at (alpha={alpha:g}, E={E:g}): {exc}")
                     ex.append(math.nan)
@@ -86,7 +86,7 @@ def make(out_dir, ctx) -> FigureOutput:
                 mus = mus[1:4]
             base = {"E": E, "alpha": alpha, **ctx.numerics("growth")}
             per_round = ctx.runner.workers if ctx.runner.kind == "pool" else 1
-            th, _rows = critical_mu_growth(
+            th, _rows = critical_mu1_from_growth(
                 mus,
                 base=base,
                 store=ctx.store.root,
@@ -137,7 +137,7 @@ def make(out_dir, ctx) -> FigureOutput:
 
 def stability_figure(path, alphas=ALPHAS, Es=None, n: int = 201) -> None:  # noqa: N803
     """μ̄_cri1 versus Ē for each α (the Fig. 14 analogue of docs/stability.md): exact discretised model
-    (filled, :func:`elastoquincke.stability.linear.critical_mu`) and leading-order LSA (hollow,
+    (filled, :func:`elastoquincke.stability.linear.critical_mu1`) and leading-order LSA (hollow,
     eq. hsig)."""
     import matplotlib.pyplot as plt
 
@@ -148,9 +148,9 @@ def stability_figure(path, alphas=ALPHAS, Es=None, n: int = 201) -> None:  # noq
     fig, ax = plt.subplots(figsize=(6, 4.5))
     marks = dict(zip(alphas, "osD^v<>"))
     for a in alphas:
-        ex = [linear.critical_mu(float(E), a, n) for E in Es]
+        ex = [linear.critical_mu1(float(E), a, n) for E in Es]
         line, = ax.plot(Es, ex, "-" + marks[a], label=rf"exact, $\alpha$={a}")
-        ls = [dispersion.critical_mu(float(E), a, "leading-order") for E in Es]
+        ls = [dispersion.critical_mu1(float(E), a, "leading-order") for E in Es]
         ax.plot(Es, ls, ":" + marks[a], mfc="none", color=line.get_color(),
                 label=rf"LSA eq. hsig, $\alpha$={a}")
     ax.set_yscale("log")

@@ -48,7 +48,6 @@ r_s ≈ e_y and T ≈ 0, these are F_z = −z_sss(0) and Γ_x|_V = z_ss(0) + δF
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -356,6 +355,8 @@ def _validate(delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_eve
     sigma_i = _number("sigma_i", sigma_i, "angular frequency of the base oscillation")
     _check("sigma_i", sigma_i, "angular frequency of the base oscillation", gt=0)
     params = Params(E=0.0, mu=mu, alpha=1.0, eps=eps, beta_p=beta_p)
+    dt = _number("dt", dt, "time step")  # before save_every, which defaults to dt
+    _check("dt", dt, "time step", gt=0)
     save = dt if save_every is None else save_every
     numerics = Numerics(n=n, dt=dt, t_end=t_end, save_every=save, shape_every=max(save, t_end),
                         scheme="paper")
@@ -382,6 +383,7 @@ def run_prescribed(
     save_every: float | None = None,
     max_inextensibility_error: float = 0.05,
     backend: str | None = None,
+    callback=None,
 ):
     """Simulate the filament with its base rocked on an arc about V (Table 1 set-up of §4.2).
 
@@ -398,11 +400,13 @@ def run_prescribed(
     backend
         None or ``"numba"``: the compiled :class:`FastPrescribedStepper`; ``"numpy"``: the NumPy/SciPy
         :class:`PrescribedBaseStepper`. The same trajectory to round-off.
+    callback
+        Called with the state after every saved sample (as in :func:`~elastoquincke.simulation.simulate`).
 
     Returns
     -------
     elastoquincke.result.Result
-        The result type of every front door: ``status`` ("completed"/"blown_up"), ``message``,
+        The result type of every front door: ``status`` ("completed"/"blown_up"/"interrupted"), ``message``,
         ``state`` (the final :class:`~elastoquincke.numerics.state.State`), ``wall_time`` (seconds
         stepping) and ``dataset``; :meth:`~elastoquincke.result.Result.summary` gives the amplitudes
         and means over the last forcing period
@@ -413,51 +417,14 @@ def run_prescribed(
         ``message`` and ``wall_time_s``. (Before it returned that Dataset alone: use
         ``run_prescribed(...).dataset``.)
     """
-    import xarray as xr
-
+    from .. import simulation
     from .._version import __version__
-    from ..result import Result
 
     delta, amplitude, sigma_i, params, numerics = _validate(
         delta, amplitude, sigma_i, mu, n, dt, t_end, eps, beta_p, save_every)
+    numerics = numerics.replace(max_inextensibility_error=max_inextensibility_error)
     stepper = make_prescribed_stepper(params, numerics, delta=delta, amplitude=amplitude, sigma_i=sigma_i,
                                       backend=backend)
-    st = stepper.initial_state()
-    names = list(PRESCRIBED_VARIABLES)
-    rows = [[stepper.diagnostics(st)[k] for k in names]]
-    times = [st.t]
-    stride, n_steps = numerics.save_stride, numerics.n_steps
-    status, message = "completed", f"reached t_end = {numerics.t_end:g} in {n_steps} steps"
-    advance = getattr(stepper, "advance", None)  # the compiled stepper: many steps per call
-    t0 = time.perf_counter()
-    while st.step < n_steps:
-        # every step up to the next saved sample (or t_end); advance stops early only on a
-        # non-finite r, which the check below then reports
-        todo = min(stride - st.step % stride, n_steps - st.step)
-        if advance is not None:
-            st, _ = advance(st, todo)
-        else:
-            for _ in range(todo):
-                st = stepper.step(st)
-        if not np.isfinite(st.r).all():
-            status, message = "blown_up", f"the solution is no longer finite at t = {st.t:.6g}"
-            break
-        d = stepper.diagnostics(st)
-        if not d["inextensibility_error"] <= max_inextensibility_error:
-            status = "blown_up"
-            message = (f"inextensibility error {d['inextensibility_error']:.3g} > "
-                       f"{max_inextensibility_error:g} at t = {st.t:.6g}; reduce dt "
-                       f"(beta_p*dt = {params.beta_p * numerics.dt:.3g} should be <~ 0.5)")
-            break
-        rows.append([d[k] for k in names])
-        times.append(st.t)
-    wall = time.perf_counter() - t0
-    data = np.array(rows)
-    vars_ = {
-        k: ("t", data[:, i], {"units": "1", "long_name": PRESCRIBED_VARIABLES[k]})
-        for i, k in enumerate(names)
-    }
-    vars_["r"] = (("s", "component"), st.r, {"units": "1", "long_name": "final filament shape r(s)"})
     attrs = {
         "model": "prescribed",
         "scheme": f"paper (Appendix A, {type(stepper).__name__})",
@@ -474,14 +441,47 @@ def run_prescribed(
         "frame": "pivot V at the origin, rest filament along +e_y from (delta, 0); theta' about +e_x",
         "tension_base_condition": "r_s.r_t at s=0 from the prescribed motion at t^{k+1} (= 0)",
         "elastoquincke_version": __version__,
-        "status": status,
-        "message": message,
-        "wall_time_s": wall,
     }
-    coords = {
-        "t": ("t", np.array(times), {"units": "1", "long_name": "time / tau_s"}),
-        "s": ("s", stepper.grid.s, {"units": "1", "long_name": "arc length / L"}),
-        "component": ("component", ["y", "z"]),
-    }
-    ds = xr.Dataset(vars_, coords=coords, attrs=attrs)
-    return Result(dataset=ds, status=status, message=message, state=st, wall_time=wall)
+    # the run loop of simulate: blow-up checks, steps per call, Ctrl-C, Result
+    return simulation._run_prebuilt(stepper, numerics, _PrescribedWriter(stepper.grid.s, attrs),
+                                    callback=callback)
+
+
+class _PrescribedWriter:
+    """The samples of :data:`PRESCRIBED_VARIABLES` and the final shape, kept in memory; the writer
+    interface of :func:`elastoquincke.simulation._run_prebuilt` (no shapes are saved along the way)."""
+
+    def __init__(self, s: np.ndarray, attrs: dict):
+        self.s, self.attrs = s, attrs
+        self.rows: list[list[float]] = []
+        self.times: list[float] = []
+        self.state: State | None = None
+
+    def append(self, rec: dict) -> None:
+        self.rows.append([rec[k] for k in PRESCRIBED_VARIABLES])
+        self.times.append(rec["t"])
+
+    def append_shape(self, t: float, r: np.ndarray) -> None:  # the model has no saved shapes
+        raise RuntimeError("the prescribed-oscillation run saves only its final shape")
+
+    def checkpoint(self, state: State, *, force: bool = False) -> None:
+        self.state = state
+
+    def finish(self, status: str, message: str):
+        import xarray as xr
+
+        data = np.array(self.rows)
+        vars_ = {
+            k: ("t", data[:, i], {"units": "1", "long_name": long_name})
+            for i, (k, long_name) in enumerate(PRESCRIBED_VARIABLES.items())
+        }
+        vars_["r"] = (("s", "component"), self.state.r,
+                      {"units": "1", "long_name": "final filament shape r(s)"})
+        wall = self.attrs.pop("wall_time_s", None)
+        self.attrs.update(status=status, message=message, wall_time_s=wall)
+        coords = {
+            "t": ("t", np.array(self.times), {"units": "1", "long_name": "time / tau_s"}),
+            "s": ("s", self.s, {"units": "1", "long_name": "arc length / L"}),
+            "component": ("component", ["y", "z"]),
+        }
+        return xr.Dataset(vars_, coords=coords, attrs=self.attrs)

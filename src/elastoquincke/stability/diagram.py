@@ -37,7 +37,7 @@ def stationary_branch(E: float, alpha: float, mus, n: int = 101, **kw) -> dict:
         sig, _ = linear.leading_eigenvalue(Params(E=E, mu=float(mu), alpha=alpha, **kw), n)
         rows.append({"mu": float(mu), "sigma_r": sig.real, "sigma_i": abs(sig.imag), "stable": sig.real < 0,
                      "omega": 0.0})
-    return {"rows": rows, "mu_cri1": linear.critical_mu(E, alpha, n, **kw)}
+    return {"rows": rows, "mu_cri1": linear.critical_mu1(E, alpha, n, **kw)}
 
 
 def spinning_rows(E: float, alpha: float, mu_min: float, mu_max: float, n: int = 101, **kw) -> dict:

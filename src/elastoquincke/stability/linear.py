@@ -17,7 +17,7 @@ remaining ones are the physical spectrum; σ = σ_r + iσ_i below is the one wit
 leading-order filament model.
 
 For speed, :func:`track` refines a known eigenpair with Newton's method on the bordered system
-``[(J−σM)v = 0, wᴴv = 1]`` (sparse complex LU, quadratic convergence), and :func:`critical_mu`
+``[(J−σM)v = 0, wᴴv = 1]`` (sparse complex LU, quadratic convergence), and :func:`critical_mu1`
 finds μ̄_cri1 (σ_r = 0) by Brent's method along the tracked eigenvalue. Tracking uses the
 co-rotating formulation (:class:`CorotatingDAE`), whose spectrum is the physical one without the
 three zero eigenvalues (equality with the lab frame is a test), so a leading eigenvalue near 0 can
@@ -52,8 +52,8 @@ __all__ = [
     "leading_eigenvalue",
     "track",
     "exact_sigma",
-    "critical_mu",
-    "critical_mu_exact",
+    "critical_mu1",
+    "critical_mu1_exact",
     "DEFAULT_N",
 ]
 
@@ -300,8 +300,8 @@ def exact_sigma(E: float, alpha: float, mu: float, n: int = DEFAULT_N, **kw) -> 
     return leading_eigenvalue(Params(E=E, mu=mu, alpha=alpha, **kw), n)[0]
 
 
-def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[float, float] = (20.0, 1e6),
-                rtol: float = 1e-7, coarse_n: int = 41, info: dict | None = None, **kw) -> float:
+def critical_mu1(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[float, float] = (20.0, 1e6),
+                 rtol: float = 1e-7, coarse_n: int = 41, info: dict | None = None, **kw) -> float:
     """μ̄_cri1(Ē, α): where σ_r of the leading physical eigenvalue of the stationary state crosses 0.
 
     1. Scan μ̄ on a logarithmic grid (6 per decade) with the dense spectrum at ``coarse_n`` for the
@@ -379,8 +379,11 @@ def critical_mu(E: float, alpha: float, n: int = DEFAULT_N, *, mu_range: tuple[f
     return float(mu_star)
 
 
-def critical_mu_exact(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
-                      S: float | None = None, n: int = DEFAULT_N) -> float:
+critical_mu = critical_mu1  # former name
+
+
+def critical_mu1_exact(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None,
+                       S: float | None = None, n: int = DEFAULT_N) -> float:
     """μ̄_cri1 from the exact discretised stability, with the signature of the models of the
     ``critical --model`` command (:data:`elastoquincke.cli.theory.CRITICAL_MODELS`)."""
     kw = {"eps": eps}
@@ -388,4 +391,7 @@ def critical_mu_exact(E: float, alpha: float, *, eps: float = 0.01, R: float | N
         kw["R"] = R
     if S is not None:
         kw["S"] = S
-    return critical_mu(E, alpha, n, **kw)
+    return critical_mu1(E, alpha, n, **kw)
+
+
+critical_mu_exact = critical_mu1_exact  # former name

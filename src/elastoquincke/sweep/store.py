@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .._files import atomic_path
 from .._files import atomic_write_text as _atomic_write_text
 from .._json import json_safe as _json_safe
 from .._version import __version__
@@ -211,26 +212,20 @@ def _write_point_file(path: Path, attrs: Mapping[str, Any], series: Mapping[str,
 
     from ..io import VARIABLES
 
-    tmp = path.parent / f".{path.name}.{uuid.uuid4().hex[:8]}.tmp"
-    try:
-        with h5netcdf.File(tmp, "w") as f:
-            n = len(next(iter(series.values()))) if series else 0
-            f.dimensions = {"t": n}
-            for name, values in series.items():
-                v = f.create_variable(name, ("t",), float)
-                v[:] = np.asarray(values, dtype=float)
-                v.attrs["units"] = "1"
-                v.attrs["long_name"] = VARIABLES.get(name, name)
-            for k, v in attrs.items():
-                if v is None:
-                    continue
-                if isinstance(v, bool):
-                    v = int(v)
-                f.attrs[k] = v
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_path(path, hidden=True) as tmp, h5netcdf.File(tmp, "w") as f:
+        n = len(next(iter(series.values()))) if series else 0
+        f.dimensions = {"t": n}
+        for name, values in series.items():
+            v = f.create_variable(name, ("t",), float)
+            v[:] = np.asarray(values, dtype=float)
+            v.attrs["units"] = "1"
+            v.attrs["long_name"] = VARIABLES.get(name, name)
+        for k, v in attrs.items():
+            if v is None:
+                continue
+            if isinstance(v, bool):
+                v = int(v)
+            f.attrs[k] = v
 
 
 def _append_log(store: Store, record: Mapping[str, Any]) -> None:

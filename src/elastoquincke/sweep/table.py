@@ -5,11 +5,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import uuid
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from .._files import atomic_path
 from .._version import __version__
 from .points import (
     _BOOL_FIELDS,
@@ -104,13 +104,8 @@ def write_table(
         }
     )
     ds.attrs["elastoquincke_version"] = __version__
-    tmp = out_dir / f".summary.nc.{uuid.uuid4().hex[:8]}.tmp"
-    try:
+    with atomic_path(nc, hidden=True) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, nc)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return csv, nc
 
 

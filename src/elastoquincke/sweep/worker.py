@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from .._files import atomic_path
 from .points import Point
 from .store import Store, _point_lock, record_point
 
@@ -191,13 +192,9 @@ def _compute_locked(task: Mapping[str, Any], store: Store) -> dict[str, Any]:
         os.replace(partial, run_path)
         has_run = True
     elif keep_runs and ds is not None:  # a run kept in memory (minimal model, short runs)
-        tmp = run_path.parent / f".{run_path.name}.{uuid.uuid4().hex[:8]}.tmp"
-        try:
+        with atomic_path(run_path, hidden=True) as tmp:
             ds.to_netcdf(tmp, engine="h5netcdf")
-            os.replace(tmp, run_path)
-            has_run = True
-        finally:
-            tmp.unlink(missing_ok=True)
+        has_run = True
     if model == "full":
         _remove_partial(partial)
     row = record_point(

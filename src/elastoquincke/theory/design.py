@@ -242,7 +242,7 @@ def design(viscosity, solvent_conductivity, particle_conductivity, solvent_permi
             f"E = {E_bar:.4g} >= E_cri_rod = {E_rod:.4g}: even a rigid rod spins (Appendix C)")
     else:
         root = dispersion.physical_root(params, model)
-        mu_c = dispersion.critical_mu(E_bar, alpha, model, eps=eps, R=R, S=S)
+        mu_c = dispersion.critical_mu1(E_bar, alpha, model, eps=eps, R=R, S=S)
         if root is None:
             behaviour, reason = "stationary", "the LSA has no oscillatory root here"
         else:

@@ -64,7 +64,7 @@ __all__ = [
     "physical_root",
     "lsa_sigma",
     "lsa_sigma_curve",
-    "critical_mu",
+    "critical_mu1",
     "cleared_relation",
     "appendix_b_polynomials",
 ]
@@ -328,9 +328,9 @@ def lsa_sigma_curve(E: float, alpha: float, mus: Iterable[float], model: str = "
     return np.array([lsa_sigma(E, alpha, float(m), model, eps=eps, R=R, S=S) for m in mus], dtype=complex)
 
 
-def critical_mu(E: float, alpha: float, model: str = "leading-order", *, eps: float = 0.01,
-                R: float | None = None, S: float | None = None,
-                mu_range: tuple[float, float] = (1.0, 1e8), xtol: float = 1e-10) -> float:
+def critical_mu1(E: float, alpha: float, model: str = "leading-order", *, eps: float = 0.01,
+                 R: float | None = None, S: float | None = None,
+                 mu_range: tuple[float, float] = (1.0, 1e8), xtol: float = 1e-10) -> float:
     """μ̄_cri1(Ē, α): the smallest μ̄ where σ_r of the physical root crosses 0 from below.
 
     Scans μ̄ on a logarithmic grid (8 per decade) over ``mu_range`` for the first bracket where σ_r
@@ -355,6 +355,9 @@ def critical_mu(E: float, alpha: float, model: str = "leading-order", *, eps: fl
             return float(mu)
         prev_mu, prev = float(mu), val
     return math.nan
+
+
+critical_mu = critical_mu1  # former name
 
 
 #: Old names of :func:`lsa_sigma` and :func:`lsa_sigma_curve`, kept for existing scripts; use the new ones.
