@@ -71,6 +71,32 @@ def _derivs(r, SS, SW, j):  # pragma: no cover - compiled
 
 
 @njit
+def tension_sweep(SS, SW, h, ih2, flux, diag, rhs, cp, T, n):  # pragma: no cover - compiled
+    """Solve the tridiagonal tension system of eq. fila_T (interior rows in ``diag``/``rhs``, the
+    off-diagonals 1/h²) with the base condition ``flux`` at s = 0 (one-sided first derivative) and
+    T = 0 at s = 1; ``rhs`` and ``cp`` are work arrays. Shared by the planar and the 3D kernels."""
+    # row 0 (one-sided D1 times h) minus (a2 / ih2) × row 1
+    s0 = SS[0, 0]
+    a0 = SW[0, 0, 0 - s0] * h
+    a1 = SW[0, 0, 1 - s0] * h
+    a2 = SW[0, 0, 2 - s0] * h
+    f = a2 / ih2
+    A0 = a0 - f * ih2
+    B0 = a1 - f * diag[1]
+    b0 = h * flux - f * rhs[1]
+    # Thomas sweep: cp = eliminated super-diagonal, rhs overwritten by the eliminated right side
+    cp[0] = B0 / A0
+    rhs[0] = b0 / A0
+    for i in range(1, n - 1):
+        inv = 1.0 / (diag[i] - ih2 * cp[i - 1])
+        cp[i] = ih2 * inv
+        rhs[i] = (rhs[i] - ih2 * rhs[i - 1]) * inv
+    T[n - 1] = 0.0
+    for i in range(n - 2, -1, -1):
+        T[i] = rhs[i] - cp[i] * T[i + 1]
+
+
+@njit
 def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compiled
     """T^{k+1} of eq. fila_T from r^k into ``T``; the tangents r_s^k (nodes 0..N-2) go to ``t_int``.
 
@@ -128,25 +154,7 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
         pen = pc * (1.0 - (sy * sy + sz * sz))
         rhs[j] = 0.5 * (-7.0 * (ssy * s4y + ssz * s4z) - 6.0 * (s3y * s3y + s3z * s3z) - pen)
         diag[j] = -2.0 * ih2 - 0.5 * (ssy * ssy + ssz * ssz)
-    # row 0 (one-sided D1 times h) minus (a2 / ih2) × row 1
-    s0 = SS[0, 0]
-    a0 = SW[0, 0, 0 - s0] * h
-    a1 = SW[0, 0, 1 - s0] * h
-    a2 = SW[0, 0, 2 - s0] * h
-    f = a2 / ih2
-    A0 = a0 - f * ih2
-    B0 = a1 - f * diag[1]
-    b0 = h * flux - f * rhs[1]
-    # Thomas sweep: cp = eliminated super-diagonal, rhs overwritten by the eliminated right side
-    cp[0] = B0 / A0
-    rhs[0] = b0 / A0
-    for i in range(1, n - 1):
-        inv = 1.0 / (diag[i] - ih2 * cp[i - 1])
-        cp[i] = ih2 * inv
-        rhs[i] = (rhs[i] - ih2 * rhs[i - 1]) * inv
-    T[n - 1] = 0.0
-    for i in range(n - 2, -1, -1):
-        T[i] = rhs[i] - cp[i] * T[i + 1]
+    tension_sweep(SS, SW, h, ih2, flux, diag, rhs, cp, T, n)
 
 
 @njit

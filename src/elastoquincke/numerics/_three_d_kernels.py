@@ -29,6 +29,7 @@ import math
 import numpy as np
 
 from ._jit import COMPILED, njit
+from ._paper_kernels import tension_sweep
 from .banded import band_solve
 
 __all__ = ["COMPILED", "three_d_step", "three_d_diagnostics", "PRM", "ROW_OF", "BW_SIZE"]
@@ -152,23 +153,7 @@ def tension_solve(r, U, prm, SS, SW, T, t_int, tri):  # pragma: no cover - compi
             pen = pc * (1.0 - s2)
             rhs[j] = 0.5 * (-7.0 * d24 - 6.0 * d33 - pen)
             diag[j] = -2.0 * ih2 - 0.5 * ss2
-    s0 = SS[0, 0]
-    a0 = SW[0, 0, 0 - s0] * h
-    a1 = SW[0, 0, 1 - s0] * h
-    a2 = SW[0, 0, 2 - s0] * h
-    f = a2 / ih2
-    A0 = a0 - f * ih2
-    B0 = a1 - f * diag[1]
-    b0 = h * flux - f * rhs[1]
-    cp[0] = B0 / A0
-    rhs[0] = b0 / A0
-    for i in range(1, n - 1):
-        inv = 1.0 / (diag[i] - ih2 * cp[i - 1])
-        cp[i] = ih2 * inv
-        rhs[i] = (rhs[i] - ih2 * rhs[i - 1]) * inv
-    T[n - 1] = 0.0
-    for i in range(n - 2, -1, -1):
-        T[i] = rhs[i] - cp[i] * T[i + 1]
+    tension_sweep(SS, SW, h, ih2, flux, diag, rhs, cp, T, n)
 
 
 @njit
