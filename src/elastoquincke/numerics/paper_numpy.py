@@ -215,22 +215,8 @@ class PaperStepper:
         p, g, dt = self.params, self.grid, self.dt
         n, c, mu = g.n, p.c, p.mu
         j = self._interior
-        t = g.d1.apply(st.r)[j]  # lagged tangent r_s^k at interior nodes, (n_int, 2)
-        T = tension[j]
-        Ts = g.d1.apply(tension)[j]
         sc = self.scale_pde
-        eye = np.eye(2)
-        proj = eye[None] + t[:, :, None] * t[:, None, :]  # (n_int, 2, 2): I + r_s r_s
-        # (n_int, 5, 2, 2)
-        diag_part = (
-            (mu / dt) * (np.arange(-2, 3) == 0)[None, :]
-            + 2.0 * c * Ts[:, None] * self._w1c[None, :]
-            + c * T[:, None] * self._w2c[None, :]
-        )
-        vals = (
-            diag_part[:, :, None, None] * eye[None, None]
-            - c * self._w4c[None, :, None, None] * proj[:, None, :, :]
-        ) * sc
+        vals = pde_row_blocks(self, st.r, tension, mu, c, dt, sc)
         ab = np.zeros((self.kl + self.ku + 1, self.n_unknowns))
         ab[self.ku + self._pde_rows - self._pde_cols, self._pde_cols] = vals.ravel()
         entries = self._boundary_entries(st=st, T0=float(tension[0]))
@@ -309,3 +295,30 @@ class PaperStepper:
             "tension_base": float(st.tension[0]),
             "inextensibility_error": float(np.max(np.abs(np.hypot(r_s[:, 0], r_s[:, 1]) - 1.0))),
         }
+
+
+def pde_row_blocks(stepper, r: np.ndarray, tension: np.ndarray, mu: float, c: float, dt: float,
+                   scale: float) -> np.ndarray:
+    """The interior rows of eq. fila_pos in step 2, for a filament in d = 2 or 3 dimensions.
+
+    Backward Euler with the tension terms −2cT_s r_s − cT r_ss implicit in r^{k+1} and the projection
+    term linearised as c(I + r_s^k r_s^k)·r^{k+1}_ssss, on the five-point stencil: returns the blocks,
+    shape (n_int, 5, d, d), already multiplied by the row scale. ``stepper`` provides the grid, the
+    interior nodes and the stencil weights ``_w1c``, ``_w2c``, ``_w4c`` (the planar
+    :class:`PaperStepper` and the 3D stepper share this function).
+    """
+    g, j = stepper.grid, stepper._interior
+    t = g.d1.apply(r)[j]  # lagged tangent r_s^k at interior nodes, (n_int, d)
+    T = tension[j]
+    Ts = g.d1.apply(tension)[j]
+    eye = np.eye(r.shape[1])
+    proj = eye[None] + t[:, :, None] * t[:, None, :]  # (n_int, d, d): I + r_s r_s
+    diag_part = (
+        (mu / dt) * (np.arange(-2, 3) == 0)[None, :]
+        + 2.0 * c * Ts[:, None] * stepper._w1c[None, :]
+        + c * T[:, None] * stepper._w2c[None, :]
+    )
+    return (
+        diag_part[:, :, None, None] * eye[None, None]
+        - c * stepper._w4c[None, :, None, None] * proj[:, None, :, :]
+    ) * scale

@@ -47,6 +47,7 @@ from ..params import Numerics, ParameterError, Params
 from ..physics import filament as fil
 from ..physics import quincke3d as q3
 from .fd import Grid
+from .paper_numpy import pde_row_blocks
 
 __all__ = ["State3D", "ThreeDStepper", "ParticleStepper3D", "record_3d", "N_PARTICLE_3D", "N_BASE_ROWS"]
 
@@ -454,21 +455,8 @@ class ThreeDStepper:
         p, g, dt = self.params, self.grid, self.dt
         n, c, mu = g.n, p.c, p.mu
         j = self._interior
-        t = g.d1.apply(st.r)[j]
-        T = tension[j]
-        Ts = g.d1.apply(tension)[j]
         sc = self.scale_pde
-        eye = np.eye(3)
-        proj = eye[None] + t[:, :, None] * t[:, None, :]
-        diag_part = (
-            (mu / dt) * (np.arange(-2, 3) == 0)[None, :]
-            + 2.0 * c * Ts[:, None] * self._w1c[None, :]
-            + c * T[:, None] * self._w2c[None, :]
-        )
-        vals = (
-            diag_part[:, :, None, None] * eye[None, None]
-            - c * self._w4c[None, :, None, None] * proj[:, None, :, :]
-        ) * sc
+        vals = pde_row_blocks(self, st.r, tension, mu, c, dt, sc)
         ab = np.zeros((self.kl + self.ku + 1, self.n_unknowns))
         ab[self.ku + self._pde_rows - self._pde_cols, self._pde_cols] = vals.ravel()
         qc = self._extrapolated(st)
