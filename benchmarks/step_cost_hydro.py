@@ -43,15 +43,16 @@ def _per_step(fn, st, steps: int, blocks: int) -> float:
     return best
 
 
-def cost(ns, blocks: int) -> None:
+def cost(ns, blocks: int, reference: bool = False) -> None:
     print("CPU ms per step (min over blocks); Ē = 1.5, μ̄ = 635, α = 0.3, Δt = 5e-3")
-    print(f"{'N':>5} {'local numpy':>12} {'local numba':>12} {'rpy':>9} | rpy parts: {'banded':>7} "
-          f"{'mobility':>9} {'terms':>7} {'LU':>7}  {'rpy/numpy':>9}")
+    ref = f" {'rpy numpy ref':>13}" if reference else ""
+    print(f"{'N':>5} {'local numpy':>12} {'local numba':>12} {'rpy':>9}{ref} | rpy parts: "
+          f"{'tension+banded':>14} {'terms':>7} {'LU':>7}  {'rpy/numpy':>9}")
     for n in ns:
-        _cost_row(n, blocks)
+        _cost_row(n, blocks, reference)
 
 
-def _cost_row(n: int, blocks: int) -> None:
+def _cost_row(n: int, blocks: int, reference: bool) -> None:
     nm = Numerics(n=n, dt=5e-3, scheme="paper")
     p = Params(E=1.5, mu=635.0, alpha=0.3)
     ref, fast = PaperStepper(p, nm), FastPaperStepper(p, nm)
@@ -63,22 +64,33 @@ def _cost_row(n: int, blocks: int) -> None:
     t_ref = _per_step(ref.step, st, k, blocks)
     fast.step(st)
     t_fast = _per_step(fast.step, st, 10 * k, blocks)
-    kh = max(2, k // 8)
+    kh = max(2, k // 4)
+    hyd.step(st)  # compile
     t_hyd = _per_step(hyd.step, st, kh, blocks)
+    col = ""
+    if reference:  # the NumPy reference assembly of the interaction terms (forms the grand mobility)
+        def step_numpy(s):
+            tension = hyd.solve_tension(s)
+            ab, rhs = hyd.assemble(s, tension)
+            a = hyd.dense_matrix(ab)
+            hyd.add_interactions(a, s, tension, compiled=False)
+            lu_solve(lu_factor(a, overwrite_a=True, check_finite=False), rhs, check_finite=False)
+
+        col = f" {1e3 * _per_step(step_numpy, st, max(2, kh // 4), blocks):13.2f}"
     tension = hyd.solve_tension(st)
 
     def banded(s):
-        hyd.dense_matrix(hyd.assemble(s, tension)[0])
+        hyd.dense_matrix(hyd.assemble(s, hyd.solve_tension(s))[0])
 
     a = hyd.dense_matrix(hyd.assemble(st, tension)[0])
     rhs = np.ones(a.shape[0])
     t_band = _per_step(banded, st, kh, blocks)
-    t_mob = _per_step(hyd.mobility, st, kh, blocks)
-    t_terms = _per_step(lambda s: hyd.add_interactions(a.copy(), s, tension), st, kh, blocks) - t_mob
-    t_lu = _per_step(lambda s: lu_solve(lu_factor(a), rhs), st, kh, blocks)
-    ms = [1e3 * x for x in (t_ref, t_fast, t_hyd, t_band, t_mob, t_terms, t_lu)]
-    print(f"{n:5d} {ms[0]:12.3f} {ms[1]:12.3f} {ms[2]:9.2f} |            {ms[3]:7.2f} {ms[4]:9.2f} "
-          f"{ms[5]:7.2f} {ms[6]:7.2f}  {t_hyd / t_ref:9.1f}")
+    t_terms = _per_step(lambda s: hyd.add_interactions(a.copy(), s, tension), st, kh, blocks)
+    t_lu = _per_step(lambda s: lu_solve(lu_factor(a, check_finite=False), rhs, check_finite=False), st,
+                     kh, blocks)
+    ms = [1e3 * x for x in (t_ref, t_fast, t_hyd, t_band, t_terms, t_lu)]
+    print(f"{n:5d} {ms[0]:12.3f} {ms[1]:12.3f} {ms[2]:9.2f}{col} |            {ms[3]:14.2f} "
+          f"{ms[4]:7.2f} {ms[5]:7.2f}  {t_hyd / t_ref:9.1f}", flush=True)
 
 
 def _model(t, a, sigma, omega, phi, b):
@@ -133,6 +145,8 @@ def main() -> None:
     c = sub.add_parser("cost")
     c.add_argument("--n", type=int, nargs="+", default=[101, 201, 401])
     c.add_argument("--blocks", type=int, default=3)
+    c.add_argument("--reference", action="store_true",
+                   help="also time the step with the NumPy reference assembly of the interactions")
     g = sub.add_parser("growth")
     g.add_argument("--mu", type=float, nargs="+", default=[600.0, 635.0])
     g.add_argument("--n", type=int, nargs="+", default=[51])
@@ -141,7 +155,7 @@ def main() -> None:
     g.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=["local", "rpy"])
     a = ap.parse_args()
     if a.what == "cost":
-        cost(a.n, a.blocks)
+        cost(a.n, a.blocks, a.reference)
     else:
         growth(a.mu, a.n, a.t_end, a.t_fit, a.variants)
 

@@ -21,8 +21,13 @@ Then Ω's amplitude (half the peak-to-peak range) and period (mean spacing of it
 third of each long run, read from its own output, so that the runs can be seen to agree (they are not
 compared with a converged value here; see ``work_precision.py``).
 
+Before/after in one run: ``--before SRC`` adds the default run and the ``--t-end 0.01`` run of the
+package found in the folder SRC (the ``src`` of another checkout, e.g. one at the commit before a
+change; ``PYTHONPATH=SRC``), interleaved with the others; all package commands then start as
+``python -m elastoquincke.cli`` so that both trees start the same way.
+
 Run from the repository root: ``python benchmarks/whole_run.py`` (about 5 minutes on 2 loaded cores;
-``--repeat 7``, ``--t-end 150``).
+``--repeat 7``, ``--t-end 150``, ``--before SRC``).
 """
 
 from __future__ import annotations
@@ -49,11 +54,11 @@ def _cli() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "elastoquincke.cli"]
 
 
-def _timed(cmd: list[str]) -> tuple[float, float]:
+def _timed(cmd: list[str], env: dict[str, str] | None = None) -> tuple[float, float]:
     """(wall s, CPU s of the child) of one command; it must succeed."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    res = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, env=env)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if res.returncode != 0:
@@ -73,9 +78,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--t-end", type=float, default=150.0)
+    ap.add_argument("--before", type=Path, default=None, metavar="SRC",
+                    help="also time the default and the start-up run of the package in this folder")
     a = ap.parse_args()
     tmp = Path(tempfile.mkdtemp(prefix="whole_run_"))
-    cli = _cli()
+    cli = [sys.executable, "-m", "elastoquincke.cli"] if a.before else _cli()
     t_end = f"{a.t_end:g}"
     pkg, pkg_paper, ref = tmp / "package.nc", tmp / "package_paper.nc", tmp / "straightforward.npz"
     quiet = ["--overwrite", "--no-progress"]
@@ -91,7 +98,18 @@ def main() -> None:
         "elastoquincke run ... --t-end 0.01": [*cli, "run", *PROBLEM, "--t-end", "0.01",
                                                "--out", str(tmp / "short.nc"), *quiet],
     }
+    envs: dict[str, dict[str, str]] = {}
+    if a.before:
+        if not (a.before / "elastoquincke" / "__init__.py").is_file():
+            raise SystemExit(f"--before: no package elastoquincke in {a.before}")
+        env = dict(os.environ, PYTHONPATH=str(a.before.resolve()))
+        for k, sfx in ((f"before: elastoquincke run ... --t-end {t_end} (defaults)", ["--t-end", t_end]),
+                       ("before: elastoquincke run ... --t-end 0.01", ["--t-end", "0.01"])):
+            commands[k] = [*cli, "run", *PROBLEM, *sfx, "--out", str(tmp / "before.nc"), *quiet]
+            envs[k] = env
     try:
+        for k in envs:  # the other tree's kernel cache
+            _timed(commands[k], envs[k])
         _timed(commands["elastoquincke run ... --t-end 0.01"])  # fills the kernel cache if it is empty
         _timed([*cli, "run", *PROBLEM, "--t-end", "0.01", "--scheme", "paper", "--out",
                 str(tmp / "short.nc"), *quiet])
@@ -99,7 +117,7 @@ def main() -> None:
         cpu: dict[str, list[float]] = {k: [] for k in commands}
         for _ in range(a.repeat):
             for k, cmd in commands.items():
-                w, c = _timed(cmd)
+                w, c = _timed(cmd, envs.get(k))
                 wall[k].append(w)
                 cpu[k].append(c)
         load = os.getloadavg()
@@ -111,7 +129,8 @@ def main() -> None:
         print("|---|---|---|---|")
         for i, k in enumerate(commands):
             m, c = statistics.median(wall[k]), statistics.median(cpu[k])
-            ratio = f"{base / m:.1f}, {base_cpu / c:.1f}" if i < 3 else "–"  # start-up: not the same work
+            long_run = i < 3 or (k in envs and "0.01" not in k)
+            ratio = f"{base / m:.1f}, {base_cpu / c:.1f}" if long_run else "–"  # start-up: not the same work
             print(f"| `{k}` | {m:.2f} ({min(wall[k]):.2f}) | {c:.2f} | {ratio} |")
         import h5py
 

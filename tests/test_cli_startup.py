@@ -76,3 +76,24 @@ def test_every_command_module_has_its_rows_in_the_table():
 
     modules = {p.stem for p in Path(cli.__file__).parent.glob("*.py") if not p.stem.startswith("_")}
     assert modules == {module for module, _text in COMMANDS.values()}
+
+
+def test_a_run_loads_one_stepping_kernel_and_no_asyncio(tmp_path):
+    """Start-up of a `run` (issue 12.1): the progress bar is plain tqdm outside a notebook (tqdm.auto
+    imports asyncio), and the bdf2 stepper steps through its compiled ``bdf_advance`` only, so numba
+    loads one stepping kernel from its cache (``bdf_step`` is compiled into it, never loaded alone)."""
+    out = tmp_path / "r.nc"
+    args = ["run", "--E", "1.5", "--mu", "825", "--alpha", "0.3", "--n", "31", "--t-end", "0.2", "--out",
+            str(out), "--progress"]
+    code = (
+        "import sys\n"
+        "from elastoquincke.cli import main\n"
+        f"try:\n    main({args!r})\n"
+        "except SystemExit as e:\n    assert not e.code, e.code\n"
+        "from elastoquincke.numerics import _bdf2_kernels as k\n"
+        "print(sorted(m for m in ('asyncio', 'tqdm.auto', 'tqdm.asyncio', 'tqdm') if m in sys.modules),\n"
+        "      len(k.bdf_step.overloads), len(k.bdf_advance.overloads))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "simulating" in res.stderr  # the bar was drawn
+    assert res.stdout.strip().splitlines()[-1] == "['tqdm'] 0 1"

@@ -24,6 +24,7 @@ import urllib.error
 import urllib.request
 from pathlib import Path
 
+import numpy as np
 import pytest
 from click.testing import CliRunner
 
@@ -212,6 +213,100 @@ def test_explorer_rejects_bad_settings_without_queueing():
         Explorer(speed=-1)
 
 
+# ---- the 3D mode (Params(motion="3d"); engine and server, no browser) -------------------------------------
+
+P3 = Params(E=1.5, mu=1000.0, alpha=0.3, motion="3d")
+
+
+def test_3d_frames_carry_3d_coordinates():
+    # a 3D run uses the paper scheme at its stable step (Δt ≤ 5e-3, engine.DT_3D) and its frames the
+    # filament in x, y, z; ε_out = 0.05 takes it out of the yz-plane at once
+    from elastoquincke.explore.engine import DT_3D, SCHEME_3D
+    from elastoquincke.explore.server import _dumps
+
+    ex = Explorer(P3, SMALL.replace(eps_P_out=0.05), speed=1e4).start()
+    try:
+        assert (ex.numerics.scheme, ex.numerics.dt) == (SCHEME_3D, DT_3D) == ("paper", 5e-3)
+        assert _wait(lambda: ex.snapshot()["t"] > 2.0, 20), ex.snapshot()
+        f = ex.wait_frame(0)
+        d = json.loads(_dumps(ex.frame_dict(f, ex.samples_since(0)[1])))
+    finally:
+        ex.stop()
+    assert d["mode"] == {"motion": "3d", "eps_P_out": 0.05, "scheme": "paper"}
+    assert len(d["x"]) == len(d["y"]) == len(d["z"]) == SMALL.n and len(d["x_p"]) == 3
+    r = np.stack([d["x"], d["y"], d["z"]], axis=1)
+    # the clamp: r(0) − x_p = −α e_p (eq. nonbr_s0, the radial clamp), to the frame's rounding (1e-5)
+    np.testing.assert_allclose(r[0], -0.3 * np.array(d["e_p"]), atol=2e-5)
+    assert np.linalg.norm(d["e_p"]) == pytest.approx(1.0, abs=1e-12)
+    assert np.max(np.abs(r[:, 0])) > 1e-4  # out of the yz-plane
+    # the filament keeps its length 1 (inextensible; chord sum of N − 1 segments, rounding 1e-5)
+    assert np.sum(np.linalg.norm(np.diff(r, axis=0), axis=1)) == pytest.approx(1.0, abs=5e-3)
+    assert d["omega"] == pytest.approx(np.linalg.norm(d["omega_vec"]), rel=1e-12)
+    assert all(w >= 0 for _, w in d["trace"])  # the trace is |Ω|(t)
+
+
+def test_3d_metrics_are_the_3d_classifier():
+    # the measurements of a 3D run are classify_3d of the recent history (one function with analyze)
+    from elastoquincke.analysis.three_d import classify_3d
+
+    ex = Explorer(P3, SMALL.replace(eps_P_out=0.05), speed=1e4).start()
+    try:
+        assert _wait(lambda: ex.snapshot()["t"] > 5.0, 20)
+        ex.pause()
+        assert _wait(lambda: ex.snapshot()["paused"], 5)  # applied by the stepping thread: no more steps
+        h = ex.history()
+        m = ex.metrics()
+    finally:
+        ex.stop()
+    c = classify_3d(h[:, 0], h[:, 5:8], h[:, 8:11], h[:, 2:5], quincke_rate=P3.quincke_rate, kappa=P3.kappa)
+    assert h.shape[1] == 11 and (m["regime"], m["reason"]) == (c["regime"], c["reason"])
+    # from the rest state along E a single dipole kick (ε_P, ε_out) keeps the motion in the plane that
+    # contains E and the kick (the O(2) symmetry about E): out_of_plane ≈ 0 (round-off √ε ≈ 1.5e-8)
+    assert m["out_of_plane"] == c["out_of_plane"] <= 1e-7
+
+
+def test_switching_motion_restarts_and_keeps_settings_consistent(server):
+    assert _wait(lambda: _state(server)["t"] > 1.0, 10)
+    status, body = _post(server.url + "control", {"action": "set", "values": {"motion": "3d",
+                                                                              "eps_P_out": "1e-3"}})
+    assert status == 200, body
+    num = body["settings"]["numerics"]
+    assert (body["settings"]["params"]["motion"], num["scheme"], num["dt"], num["eps_P_out"]) == \
+        ("3d", "paper", 5e-3, 1e-3)
+    # a restart: a new history of 3D samples from t = 0, and frames in 3D
+    ex = server.explorer
+    assert _wait(lambda: _state(server)["params"]["motion"] == "3d", 5)
+    assert _wait(lambda: (lambda h: h.shape[1] == 11 and h[0, 0] == 0.0)(ex.history()), 5)
+    assert _wait(lambda: "x" in ex.frame_dict(ex.wait_frame(0), []), 5)
+    # back to planar: the explorer's own scheme and Δt, ε_out = 0 (a planar run refuses it)
+    status, body = _post(server.url + "control", {"action": "set", "values": {"motion": "planar"}})
+    num = body["settings"]["numerics"]
+    assert status == 200 and (num["scheme"], num["dt"], num["eps_P_out"]) == (SMALL.scheme, SMALL.dt, 0.0)
+    assert _wait(lambda: _state(server)["params"]["motion"] == "planar", 5)
+    assert _wait(lambda: (lambda h: h.shape[1] == 4 and h[0, 0] == 0.0)(ex.history()), 5)
+    assert _wait(lambda: "x" not in ex.frame_dict(ex.wait_frame(0), []), 5)
+    # bad input: a clear message, nothing changed
+    status, body = _post(server.url + "control", {"action": "set", "values": {"eps_P_out": "0.01"}})
+    assert status == 400 and body["error"].startswith("eps_P_out (3D initial condition) must be 0 with "
+                                                      "motion='planar'")
+    status, body = _post(server.url + "control", {"action": "set", "values": {"motion": "4d"}})
+    assert status == 400 and "motion" in body["error"] and "'4d'" in body["error"]
+    assert _state(server)["params"]["motion"] == "planar"
+
+
+def test_export_of_a_3d_run_round_trips(tmp_path):
+    from elastoquincke.explore.export import export_numerics
+
+    ex = Explorer(P3, SMALL.replace(eps_P_out=1e-3))
+    want = (P3, export_numerics(ex.numerics))
+    assert want[1].scheme == "paper" and want[1].eps_P_out == 1e-3
+    command = to_command(ex.params, ex.numerics)
+    assert "--motion 3d" in command and "--eps-P-out 0.001" in command and "--scheme paper" in command
+    assert _params_of_command(command) == want
+    (tmp_path / "x.toml").write_text(to_toml(ex.params, ex.numerics))
+    assert load_toml(tmp_path / "x.toml") == want
+
+
 def test_cli_explore_errors_are_one_line(tmp_path):
     runner = CliRunner()
     r = runner.invoke(main, ["explore", "--help"])
@@ -322,5 +417,58 @@ def test_explorer_in_headless_chromium(app):
             assert proc.poll() is None
             last = page.evaluate("() => window.explore.last().params")
             assert last == {"E": 1.5, "mu": 2000.0, "alpha": 0.3}
+        finally:
+            browser.close()
+
+
+def test_explorer_3d_mode_in_headless_chromium(app):
+    # the motion control switches the page to its 3D view: the filament is drawn in the rotatable
+    # projection, the 3D measurements appear, and the export is the 3D run's
+    url, proc, sync_api, chromium = app
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=chromium, args=CHROMIUM_ARGS)
+        try:
+            page = browser.new_page()
+            page.goto(url)
+            page.wait_for_function("() => window.explore.frames() > 5", timeout=15000)
+            assert page.is_hidden("#out_of_plane")
+            page.fill("#mu", "1000")
+            page.press("#mu", "Enter")
+            page.select_option("#motion", "3d")
+            page.wait_for_function("() => { const f = window.explore.last(); return f.mode.motion === '3d' "
+                                   "&& Array.isArray(f.x) && f.t > 1; }", timeout=20000)
+            page.fill("#eps_P_out", "0.05")
+            page.press("#eps_P_out", "Enter")
+            page.wait_for_function("() => window.explore.last().mode.eps_P_out === 0.05 && "
+                                   "window.explore.last().t > 1", timeout=20000)
+            assert page.evaluate(_FILAMENT_PIXELS) > 100
+            assert page.is_visible("#out_of_plane") and page.text_content("#omega_label") == "|Ω|"
+            page.wait_for_function("() => document.getElementById('out_of_plane').textContent !== '–'",
+                                   timeout=20000)
+            # the projection turns with the view angles (paused: the same frame drawn twice)
+            page.click("#pause")
+            page.wait_for_function("() => window.explore.last().paused", timeout=10000)
+            shot = "() => document.getElementById('view').toDataURL()"
+            page.evaluate("() => { window.explore.view(0, 0); }")
+            page.mouse.move(200, 200)
+            box = page.locator("#view").bounding_box()
+            page.mouse.move(box["x"] + 200, box["y"] + 200)
+            page.mouse.down()
+            page.mouse.move(box["x"] + 260, box["y"] + 230)
+            page.mouse.up()
+            turned = page.evaluate("() => window.explore.view()")
+            assert turned[0] != 0 and turned[1] != 0
+            a = page.evaluate(shot)
+            page.evaluate("() => { window.explore.view(0, 0); }")
+            page.dblclick("#view")
+            assert page.evaluate(shot) != a and page.evaluate(_FILAMENT_PIXELS) > 100
+            # the export is the 3D run
+            page.click("#export")
+            page.wait_for_function(
+                "() => document.getElementById('command').textContent.includes('--motion 3d')")
+            p, n = _params_of_command(page.text_content("#command"))
+            assert (p.motion, p.mu, n.scheme, n.eps_P_out, n.dt) == ("3d", 1000.0, "paper", 0.05, 5e-3)
+            assert 'motion = "3d"' in page.text_content("#toml")
+            assert proc.poll() is None
         finally:
             browser.close()

@@ -40,6 +40,38 @@ def test_local_limit_reproduces_the_paper_stepper():
     assert np.max(np.abs(got.tension - ref.tension)) < 1e-8
 
 
+@pytest.mark.parametrize("n", [21, 51])
+def test_compiled_interaction_terms_match_the_numpy_reference(n):
+    # The step adds the filament's self-interaction with a numba kernel that never forms the grand
+    # mobility (pairwise RPY blocks on the banded f, each pair once) and the coupling from O(N) rows of
+    # 𝓜; the NumPy reference (compiled=False) forms 𝓜 and multiplies. Same matrix to round-off
+    # (observed ≤ 3e-16 of max |a|; bound 1e-14), for each combination of terms, at a bent state.
+    p = Params(mu=635.0, hydrodynamics="rpy", **PAPER)
+    nm = Numerics(n=n, dt=5e-3, scheme="paper")
+    st = _run(PaperStepper(p, nm), 60)
+    for filament, coupling in (("rpy", True), ("rpy", False), ("local", True)):
+        s = HydroPaperStepper(p, nm, filament=filament, coupling=coupling)
+        tension = s.solve_tension(st)
+        a0 = s.dense_matrix(s.assemble(st, tension)[0])
+        got, ref = a0.copy(), a0.copy()
+        s.add_interactions(got, st, tension, compiled=True)
+        s.add_interactions(ref, st, tension, compiled=False)
+        assert np.max(np.abs(ref - a0)) > 1e-3 * np.max(np.abs(a0))  # the terms are there
+        assert np.max(np.abs(got - ref)) < 1e-14 * np.max(np.abs(ref))
+    # the pieces the fast path uses, against their definitions
+    s = HydroPaperStepper(p, nm)
+    mg = s.mobility(st)
+    rows = s.sphere_mobility_rows(st)
+    assert np.max(np.abs(rows - mg[np.r_[s._sp, s._rx]][:, s._ft])) < 1e-15 * np.abs(mg).max()
+    assert np.max(np.abs(rows - mg[np.ix_(s._ft, np.r_[s._sp, s._rx])].T)) < 1e-15 * np.abs(mg).max()
+    tension = s.solve_tension(st)
+    g = s.grid
+    ts = g.d1.apply(tension)
+    dense = (ts[:, None] * g.d1.matrix().toarray() + tension[:, None] * g.d2.matrix().toarray()
+             - g.d4.matrix().toarray())
+    assert np.array_equal(s.force_density(tension).toarray(), dense)
+
+
 @pytest.mark.parametrize("filament, coupling", [("rpy", False), ("local", True), ("rpy", True)])
 def test_each_interaction_changes_the_motion(filament, coupling):
     # Each term is switched on by its flag: after 100 steps the shape differs from the local model by

@@ -54,15 +54,17 @@ def test_registry_model_variants_and_scheme_error():
     assert (st.model, st.motion, st.eps_P_out, st.phi0) == ("full3d", "3d", 1e-3, 0.2)
     assert make_stepper(p3.replace(axial_drag=True), NM).axial_drag is True
     assert make_stepper(p3.replace(filament=False), NM).model == "particle3d"
-    # the default scheme bdf2 has no 3D stepper: an explicit error, never a silent switch of scheme
-    with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='paper' only; pass "
-                                             r"scheme='paper' \(got scheme='bdf2'\)"):
-        simulate(p3, NM.replace(scheme="bdf2"))
+    # the default scheme bdf2 has a 3D stepper too (numerics/three_d_bdf2.py, tests/test_three_d_bdf2.py)
+    assert type(make_stepper(p3, NM.replace(scheme="bdf2"))).__name__ == "ThreeDBDF2Stepper"
+    # bdf2-adaptive has none: an explicit error, never a silent switch of scheme
+    with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='bdf2' or 'paper' "
+                                             r"only; pass scheme='bdf2' \(got scheme='bdf2-adaptive'\)"):
+        simulate(p3, NM.replace(scheme="bdf2-adaptive"))
     # the registry names what is implemented (params.check_compatible), as simulate does
-    with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='paper' only"):
-        make_stepper(p3, NM.replace(scheme="bdf2"))
-    with pytest.raises(ParameterError, match="stop='decided' is implemented for motion='planar' only"):
-        make_stepper(p3, NM.replace(stop="decided"))
+    with pytest.raises(ParameterError, match=r"motion='3d' is implemented for scheme='bdf2' or 'paper' only"):
+        make_stepper(p3, NM.replace(scheme="bdf2-adaptive"))
+    # stop="decided" is the run's (the 3D classifier, tests/test_stop_decided.py): the stepper builds
+    assert make_stepper(p3, NM.replace(stop="decided")).model == "full3d"
 
 
 def test_planar_keys_and_file_layout_unchanged(tmp_path):
@@ -147,7 +149,8 @@ def test_cli_run_3d_flags(tmp_path):
     assert (ds.attrs["motion"], ds.attrs["axial_drag"], ds.attrs["eps_P_out"], ds.attrs["phi0"]) == \
         ("3d", 1, 1e-3, 0.5)
     for extra, msg in ((["--motion", "4d"], "'4d' is not one of"),
-                       (["--motion", "3d"], "motion='3d' is implemented for scheme='paper' only"),
+                       (["--motion", "3d", "--scheme", "bdf2-adaptive"],
+                        "motion='3d' is implemented for scheme='bdf2' or 'paper' only"),
                        (["--motion", "3d", "--scheme", "paper", "--eps-P-out", "nan"], "finite"),
                        (["--scheme", "paper", "--phi0", "0.5"], "phi0 (3D initial condition) must be 0")):
         r = CliRunner().invoke(main, base + ["--overwrite"] + extra)

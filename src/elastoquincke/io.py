@@ -4,7 +4,10 @@ Layout of a run file (see docs/conventions.md):
 
 * dimension ``t`` (unlimited): time series of the particle, the dipole, the torques, the base tension and
   the inextensibility error;
-* dimensions ``t_shape`` (unlimited), ``s``, ``component``: the filament shape ``r``;
+* dimensions ``t_shape`` (unlimited), ``s``, ``component``: the filament shape ``r``; with several
+  filaments (model ``"multi3d"``, ``Params.clamps``) also ``filament``: ``r(t_shape, filament, s,
+  component)``, the base tension of each filament as the series ``tension_base_1`` … ``tension_base_K``,
+  and the attribute ``clamps`` (the K (clamp_angle, clamp_tangent_angle) pairs, flattened);
 * group ``checkpoint``: the full state at the last checkpoint (exact float64), from which
   :func:`elastoquincke.simulate.resume` continues bit for bit;
 * global attributes: every parameter, the derived groups, the model, the package version, the status
@@ -87,10 +90,21 @@ VARIABLES: dict[str, str] = {
     "torque_hydro_y": "hydrodynamic torque on the particle (y component)",
     "torque_hydro_z": "hydrodynamic torque on the particle (z component)",
     "clamp_error": "clamp error |r_s(0) + e_p| of the filament base",
+    "filament": "filament number k (the k-th pair of the attribute clamps)",
 }
 
 #: Model variants of the three-dimensional model: shapes with components x, y, z, 3-vector series.
-MODELS_3D = ("full3d", "particle3d")
+MODELS_3D = ("full3d", "particle3d", "multi3d")
+
+#: Long names of the several-filament model (``"multi3d"``) that differ from the one-filament ones.
+_LONG_NAMES_MULTI: dict[str, str] = {
+    "torque_elastic": "elastic torque of the filaments on the particle, summed (x component)",
+    "torque_elastic_y": "elastic torque of the filaments on the particle, summed (y component)",
+    "torque_elastic_z": "elastic torque of the filaments on the particle, summed (z component)",
+    "inextensibility_error": "max over s and the filaments of | |r_s| - 1 |",
+    "clamp_error": "max over the filaments of the clamp error |r_s(0) - t_k| of the filament base",
+    "r": "filament centrelines r(s), one per filament",
+}
 
 #: Long names that differ in the files of the 3D model (the same variable, read in 3D).
 _LONG_NAMES_3D: dict[str, str] = {
@@ -121,8 +135,12 @@ _COMMON = [
 ]
 
 
-def series_names(model: str) -> list[str]:
-    """Time-series variables written for a model (besides ``t``)."""
+def series_names(model: str, n_filaments: int = 1) -> list[str]:
+    """Time-series variables written for a model (besides ``t``); ``n_filaments``: the number of
+    filaments of the model ``"multi3d"`` (one base tension each)."""
+    if model == "multi3d":
+        return (_SERIES_3D + [f"tension_base_{k + 1}" for k in range(n_filaments)]
+                + ["inextensibility_error", "clamp_error"])
     if model == "full":
         return _COMMON + ["tension_base", "inextensibility_error"]
     if model == "full3d":
@@ -139,6 +157,8 @@ def run_attrs(params: Params, numerics: Numerics, model: str) -> dict[str, Any]:
     really have: ``save_every`` and ``shape_every`` as requested, rounded to whole numbers of steps."""
     attrs: dict[str, Any] = {}
     for key, val in {**params.to_dict(), **numerics.to_dict()}.items():
+        if key == "clamps":  # only when given (to_dict leaves out None): K pairs as 2K floats
+            val = np.asarray(val, dtype=float).reshape(-1)
         attrs[key] = int(val) if isinstance(val, bool) else val
     attrs.update(params.derived())
     # the spacing the data have (save_every and shape_every are rounded to whole numbers of steps)
@@ -170,6 +190,8 @@ def read_run_attrs(attrs: dict[str, Any]) -> tuple[Params, Numerics, str]:
                     v = bool(v)
                 if f.name == "n":
                     v = int(v)
+                if f.name == "clamps":  # stored flat, 2K floats
+                    v = tuple(map(tuple, np.asarray(v, dtype=float).reshape(-1, 2).tolist()))
                 out[f.name] = v
         return cls(**out)
 
@@ -190,13 +212,28 @@ class _Buffer:
         return arr
 
 
+def n_filaments_of(attrs: dict[str, Any]) -> int:
+    """Number of filaments of a run from its attributes: K of ``clamps`` for the model ``"multi3d"``,
+    else 1 (the shapes then have no ``filament`` dimension)."""
+    if str(attrs.get("model", "full")) != "multi3d" or attrs.get("clamps") is None:
+        return 1
+    return int(np.asarray(attrs["clamps"]).size // 2)
+
+
+def _shape_dims(attrs: dict[str, Any], s: np.ndarray) -> tuple[int, ...]:
+    """The shape of one saved filament shape: (N, components), or (K, N, 3) with several filaments."""
+    k = n_filaments_of(attrs)
+    comps = len(_components(attrs.get("model")))
+    return (s.size, comps) if k == 1 else (k, s.size, comps)
+
+
 class _Writer:
     """What both writers share: the buffered records and shapes of a run."""
 
     def __init__(self, params: Params, numerics: Numerics, model: str, s: np.ndarray | None):
         self.attrs = run_attrs(params, numerics, model)
         self.model = model
-        self.names = ["t"] + series_names(model)
+        self.names = ["t"] + series_names(model, n_filaments_of(self.attrs))
         self.series = _Buffer(self.names)
         self.shape_t: list[float] = []
         self.shapes: list[np.ndarray] = []
@@ -224,12 +261,16 @@ class MemoryWriter(_Writer):
         if self.s is not None:
             piece.update(s=self.s, shape_t=np.array(self.shape_t, dtype=float),
                          shapes=np.array(self.shapes, dtype=float).reshape(
-                             -1, self.s.size, len(_components(self.model))))
+                             -1, *_shape_dims(self.attrs, self.s)))
         return _dataset_from_parts([piece])
 
 
 def _meta(name: str, model: str | None = None) -> dict[str, str]:
+    if name.startswith("tension_base_"):  # the model "multi3d": one per filament
+        return {"units": "1", "long_name": f"line tension at the base of filament {name[13:]}, T(s=0)"}
     long_name = _LONG_NAMES_3D.get(name, VARIABLES[name]) if model in MODELS_3D else VARIABLES[name]
+    if model == "multi3d":
+        long_name = _LONG_NAMES_MULTI.get(name, long_name)
     return {"units": "1", "long_name": long_name}
 
 
@@ -382,7 +423,7 @@ def _write_raw_part(final: Path, names, data, shape_t, shapes, s, attrs, state) 
         if s is not None:
             f.create_dataset("s", data=s)
             f.create_dataset("shape_t", data=shape_t.reshape(-1))
-            f.create_dataset("shapes", data=shapes.reshape(-1, s.size, len(_components(attrs.get("model")))))
+            f.create_dataset("shapes", data=shapes.reshape(-1, *_shape_dims(attrs, s)))
         for key, val in attrs.items():
             f.attrs[key] = val
         _save_state_h5py(f.create_group("checkpoint"), state)
@@ -411,7 +452,7 @@ def _netcdf_to_part(path: Path, part: Path) -> None:
     with h5py.File(path, "r") as f:
         attrs = _attrs_dict(f)
         model = str(attrs.get("model", "full"))
-        names = ["t"] + series_names(model)
+        names = ["t"] + series_names(model, n_filaments_of(attrs))
         data = np.stack([np.array(f[k]) for k in names], axis=1) if f["t"].size else np.zeros((0, len(names)))
         has_shapes = "r" in f
         s = np.array(f["s"]) if has_shapes else None
@@ -421,13 +462,15 @@ def _netcdf_to_part(path: Path, part: Path) -> None:
     _write_raw_part(part, names, data, shape_t, shapes, s, attrs, state)
 
 
-def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None) -> None:
+def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None, n_filaments: int = 1) -> None:
     import h5py
 
     comps = _components(model)
     dims: dict[str, int] = {"t": n_t}
     if s is not None:
         dims.update(t_shape=n_sh, s=s.size, component=len(comps))
+        if n_filaments > 1:
+            dims["filament"] = n_filaments
     out.dimensions = dims
     for k in names:
         out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k, model))
@@ -436,6 +479,13 @@ def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None) -> Non
         out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
         v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
         v[:] = np.array(comps, dtype=object)
+        if n_filaments > 1:  # the model "multi3d": r(t_shape, filament, s, component)
+            out.create_variable("filament", ("filament",), np.int64,
+                                data=np.arange(1, n_filaments + 1)).attrs.update(_meta("filament"))
+            out.create_variable("r", ("t_shape", "filament", "s", "component"), float,
+                                chunks=(max(1, min(n_sh, 64)), n_filaments, s.size, len(comps))
+                                ).attrs.update(_meta("r", model))
+            return
         out.create_variable("r", ("t_shape", "s", "component"), float,
                             chunks=(max(1, min(n_sh, 64)), s.size, len(comps))).attrs.update(_meta("r"))
 
@@ -461,8 +511,10 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
             names = __import__("json").loads(f["series"].attrs["names"])
             s = np.array(f["s"]) if "s" in f else None
             base_attrs = _attrs_dict(f)
+    all_attrs = {**base_attrs, **(attrs or {})}
     with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as out:
-        _netcdf_variables(out, names, n_t, s, n_sh, str({**base_attrs, **(attrs or {})}.get("model", "full")))
+        _netcdf_variables(out, names, n_t, s, n_sh, str(all_attrs.get("model", "full")),
+                          n_filaments_of(all_attrs))
         i = j = 0
         for fp in files:
             part = _read_raw_part(fp)
@@ -552,6 +604,8 @@ def _state_from_h5(grp):
         if "r" in grp:
             st3.r = np.array(grp["r"], dtype=float)
             st3.tension = np.array(grp["tension"], dtype=float)
+        if "history" in grp:  # scheme="bdf2" in 3D (numerics/three_d_bdf2.py)
+            st3.history = np.array(grp["history"], dtype=float)
         return st3
     # netCDF attributes read back through h5py are 1-element arrays
     a = {k: np.asarray(grp.attrs[k]).reshape(-1)[0] for k in _STATE_SCALARS}
@@ -672,7 +726,11 @@ def _dataset_from_parts(pieces: list[dict[str, Any]]) -> xr.Dataset:
         coords["t_shape"] = ("t_shape", np.concatenate([p["shape_t"] for p in pieces]), _meta("t_shape"))
         coords["s"] = ("s", s, _meta("s"))
         coords["component"] = ("component", np.array(_components(model)))
-        vars_["r"] = (("t_shape", "s", "component"),
-                      np.concatenate([p["shapes"] for p in pieces], axis=0), _meta("r"))
+        shapes = np.concatenate([p["shapes"] for p in pieces], axis=0)
+        if shapes.ndim == 4:  # several filaments (model "multi3d")
+            coords["filament"] = ("filament", np.arange(1, shapes.shape[1] + 1), _meta("filament"))
+            vars_["r"] = (("t_shape", "filament", "s", "component"), shapes, _meta("r", model))
+        else:
+            vars_["r"] = (("t_shape", "s", "component"), shapes, _meta("r"))
     return xr.Dataset(vars_, coords=coords, attrs=dict(pieces[-1]["attrs"]))
 

@@ -49,8 +49,9 @@ MIN_GRID_POINTS = 9
 #: Time schemes the simulator knows, from the scheme table of :mod:`elastoquincke.numerics.registry`
 #: (``"bdf2"``: second order, tension implicit; ``"paper"``: Appendix A, backward Euler, lagged tension).
 SCHEMES = scheme_names()
-#: Values of Numerics.stop: run to t_end, or stop as soon as the run's regime is decided.
-STOP_RULES = ("t_end", "decided")
+#: Values of Numerics.stop: run to t_end, stop as soon as the run's regime is decided, or (planar
+#: models) as soon as it is decided or the growth rate of its linear phase is known.
+STOP_RULES = ("t_end", "decided", "growth")
 #: Values of Params.motion: the paper's planar restriction, or the unconstrained 3D model
 #: (:mod:`elastoquincke.numerics.three_d`, ``docs/three_d.md``).
 MOTIONS = ("planar", "3d")
@@ -107,6 +108,42 @@ def _check(name: str, value: float, meaning: str, *, gt=None, ge=None, lt=None, 
         raise ParameterError(f"{name} ({meaning}) must be {' and '.join(rng)}, got {value:g}")
 
 
+def _clamps(value: Any, alpha: float, eps: float) -> tuple[tuple[float, float], ...]:
+    """``Params.clamps`` as a tuple of (clamp_angle, clamp_tangent_angle) float pairs, validated: at
+    least one pair, each finite with 0 <= clamp_angle <= pi and |clamp_tangent_angle - clamp_angle| < pi/2,
+    and no two base points closer than a filament diameter 2 eps (on the sphere of radius alpha the
+    base points of angles b_i, b_j are 2 alpha sin(|b_i - b_j|/2) apart)."""
+    what = "clamps (one (clamp_angle, clamp_tangent_angle) pair in radians per filament)"
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise ParameterError(f"{what} must be a sequence of pairs, e.g. ((0, 0), (1.5708, 1.5708)), "
+                             f"got {value!r}")
+    if len(value) == 0:
+        raise ParameterError(f"{what} must hold at least one filament, got {value!r}")
+    out = []
+    for k, pair in enumerate(value):
+        if isinstance(pair, (str, bytes)) or not hasattr(pair, "__len__") or len(pair) != 2:
+            raise ParameterError(f"clamps[{k}] must be a pair (clamp_angle, clamp_tangent_angle), "
+                                 f"got {pair!r}")
+        be = _number(f"clamps[{k}][0]", pair[0], "polar angle of the clamp point from -e_p")
+        ch = _number(f"clamps[{k}][1]", pair[1], "angle of the clamped tangent from -e_p")
+        _check(f"clamps[{k}][0]", be, "polar angle of the clamp point from -e_p, radians", ge=0, le=math.pi)
+        if not abs(ch - be) < 0.5 * math.pi:
+            raise ParameterError(
+                f"clamps[{k}][1] (angle of the clamped tangent from -e_p, radians) must be within pi/2 of "
+                f"clamps[{k}][0]={be:g} (the filament must leave the sphere outwards), got {ch:g}")
+        out.append((be, ch))
+    for i in range(len(out)):
+        for j in range(i):
+            gap = 2.0 * alpha * math.sin(0.5 * abs(out[i][0] - out[j][0]))
+            if not gap >= 2.0 * eps:
+                raise ParameterError(
+                    f"clamps[{j}] and clamps[{i}] put two filaments at the same point: their base points "
+                    f"(clamp angles {out[j][0]:g}, {out[i][0]:g}) are {gap:.3g} apart, less than a filament "
+                    f"diameter 2*eps = {2.0 * eps:g}; the clamp angles must differ by more than "
+                    f"{2.0 * math.asin(min(1.0, eps / alpha)):.3g} rad")
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Params:
     """Dimensionless groups of the sphere–filament problem (paper §2).
@@ -131,7 +168,7 @@ class Params:
     motion
         ``"planar"`` (default, the paper's restriction of §2.2: P in the yz-plane, φ = ψ = 0, P_N = 0)
         or ``"3d"``: the unconstrained system (orientation as a quaternion, three dipole components,
-        the filament in x, y, z; :mod:`elastoquincke.numerics.three_d`, scheme ``"paper"`` only).
+        the filament in x, y, z; :mod:`elastoquincke.numerics.three_d`; schemes ``"bdf2"`` and ``"paper"``).
     axial_drag
         3D model only (``True`` needs ``motion="3d"``): add the filament's rotational drag about its own
         centreline, transmitted to the sphere by a twist-rigid filament, to the torque balance
@@ -146,6 +183,17 @@ class Params:
         same object); β ≠ χ puts the filament off the line through the centre (distance α|sin(β − χ)|),
         so that every rotation of the sphere moves it through the fluid. Needs |χ − β| < π/2 (the
         filament leaves the surface outwards) and 0 ≤ β ≤ π.
+    clamps
+        Several filaments on the sphere (3D model): a tuple of (clamp_angle, clamp_tangent_angle)
+        pairs in radians, one per filament, each read as ``clamp_angle`` β and ``clamp_tangent_angle``
+        χ above (any sequence of pairs is accepted and stored as a tuple of float pairs; TOML
+        ``clamps = [[0, 0], [1.5708, 1.5708]]``, CLI ``--clamps "0,0;1.5708,1.5708"``). Default
+        ``None``: the one filament of ``clamp_angle``/``clamp_tangent_angle`` (and then
+        :meth:`to_dict`, files and JSON hold no ``clamps`` at all). One pair is the one-filament model
+        with that clamp; more than one needs ``motion="3d"``, ``hydrodynamics="local"``, no
+        ``axial_drag``, and base points at least a filament diameter 2ε apart (the model
+        ``"multi3d"``, :mod:`elastoquincke.numerics.three_d_multi`, ``docs/three_d.md``, "Several
+        filaments"). With ``clamps`` given, ``clamp_angle`` and ``clamp_tangent_angle`` stay 0.
     hydrodynamics
         ``"local"`` (default, the paper: local slender-body drag on the filament, isolated-sphere drags)
         or ``"rpy"``: the Rotne–Prager–Yamakawa blob model of :mod:`elastoquincke.physics.hydro` (the
@@ -166,6 +214,7 @@ class Params:
     clamp_angle: float = 0.0
     clamp_tangent_angle: float = 0.0
     hydrodynamics: str = "local"
+    clamps: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         set_ = lambda k, v: object.__setattr__(self, k, v)  # noqa: E731
@@ -232,6 +281,36 @@ class Params:
         if not isinstance(self.hydrodynamics, str) or self.hydrodynamics not in HYDRODYNAMICS:
             raise ParameterError(f"hydrodynamics (hydrodynamic interaction model) must be one of "
                                  f"{', '.join(HYDRODYNAMICS)}, got {self.hydrodynamics!r}")
+        if self.clamps is not None:
+            set_("clamps", _clamps(self.clamps, self.alpha, self.eps))
+            self._check_clamps()
+
+    def _check_clamps(self) -> None:
+        """What a given ``clamps`` needs of the other fields (the pairs themselves: :func:`_clamps`)."""
+        k = len(self.clamps)
+        if self.clamp_angle != 0.0 or self.clamp_tangent_angle != 0.0:
+            raise ParameterError(
+                "clamps (the filaments' clamp angles) replaces clamp_angle/clamp_tangent_angle: give the "
+                f"first filament's pair in clamps and leave those at 0, got "
+                f"clamp_angle={self.clamp_angle:g}, clamp_tangent_angle={self.clamp_tangent_angle:g}")
+        if not self.filament:
+            raise ParameterError("clamps (the filaments' clamp angles) needs filament=True, got "
+                                 "filament=False")
+        if k == 1:
+            if self.clamps[0] != (0.0, 0.0) and self.motion != "3d":
+                raise ParameterError(
+                    "clamps other than ((0, 0),) need motion='3d' (the planar model has the paper's "
+                    f"radial clamp), got motion={self.motion!r}")
+            return
+        if self.motion != "3d":
+            raise ParameterError(f"clamps with {k} filaments needs motion='3d' (several filaments are a "
+                                 f"3D model), got motion={self.motion!r}")
+        if self.hydrodynamics != "local":
+            raise ParameterError(f"clamps with {k} filaments is implemented for hydrodynamics='local' "
+                                 f"only, got hydrodynamics={self.hydrodynamics!r}")
+        if self.axial_drag:
+            raise ParameterError(f"clamps with {k} filaments is implemented for axial_drag=False only "
+                                 "(the no-twist model), got axial_drag=True")
 
     # ---- derived groups -------------------------------------------------------------------------
     @property
@@ -263,9 +342,28 @@ class Params:
         """A copy with some fields changed (validated again)."""
         return dataclasses.replace(self, **changes)
 
+    @property
+    def n_filaments(self) -> int:
+        """Number of filaments on the sphere: ``len(clamps)``, 1 without ``clamps``, 0 without filament."""
+        if not self.filament:
+            return 0
+        return 1 if self.clamps is None else len(self.clamps)
+
+    @property
+    def clamp_pairs(self) -> tuple[tuple[float, float], ...]:
+        """The (clamp_angle, clamp_tangent_angle) of every filament: ``clamps``, or the one pair of
+        ``clamp_angle``, ``clamp_tangent_angle`` when ``clamps`` is None."""
+        if self.clamps is None:
+            return ((self.clamp_angle, self.clamp_tangent_angle),)
+        return self.clamps
+
     def to_dict(self) -> dict[str, Any]:
-        """Fields as a plain dict (the names used in CLI flags, files and JSON)."""
-        return dataclasses.asdict(self)
+        """Fields as a plain dict (the names used in CLI flags, files and JSON). ``clamps`` is left out
+        when it is None (its default), so the files and JSON of one-filament runs are as before."""
+        d = dataclasses.asdict(self)
+        if d["clamps"] is None:
+            del d["clamps"]
+        return d
 
     def derived(self) -> dict[str, float]:
         """The derived groups kappa, c, eta."""
@@ -333,6 +431,11 @@ class Numerics:
         spinning converged, or a periodic state repeating over 5 periods — and at ``t_end`` at the
         latest. The status stays ``"completed"``; the file's ``stopped_when_decided`` attribute holds
         the regime and the classifier's reason and ``t_stopped`` the time (``docs/analysis.md``).
+        ``"growth"`` (planar models; runs used for σ_r only, Figs. 13–14): as ``"decided"``, or as
+        soon as the growth-rate fit of the run's summary (:func:`elastoquincke.analysis.fit_growth_rate`)
+        is known with confidence — two disjoint halves of its peaks agree, enough peaks, the side
+        of 0 clear, the amplitude still small (:class:`elastoquincke.analysis.StopWhenGrowthKnown`);
+        ``stopped_when_decided`` then reads ``"growth rate known: ..."``.
     rtol, atol
         Error tolerances of the step-size control of ``scheme="bdf2-adaptive"`` (in the manner of
         ``scipy.integrate.solve_ivp``; the other schemes ignore them): a step is accepted when its

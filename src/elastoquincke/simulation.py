@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import math
+import sys
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -211,7 +212,7 @@ def _simulate(params, numerics=None, *, out=None, progress=False, stop_wall_time
                 f"{out} already holds a run ({_describe(out)}); pass overwrite=True (--overwrite) to "
                 f"replace it, or continue it with resume() (--resume {out})"
             )
-        check_compatible(params, numerics)  # e.g. motion="3d" needs scheme="paper"
+        check_compatible(params, numerics)  # e.g. motion="3d" has no scheme="bdf2-adaptive"
         stepper = make_stepper(params, numerics)
         s = stepper.grid.s if _has_shapes(stepper) else None
         if out is not None:
@@ -313,7 +314,7 @@ def _resume(path, *, t_end=None, progress=False, stop_wall_time=None, callback=N
                     f"t = {st.t:.6g}; got {t_end:g}"
                 )
             numerics = asked
-        decided = t_end is None and numerics.stop == "decided" and "t_stopped" in attrs
+        decided = t_end is None and numerics.stop != "t_end" and "t_stopped" in attrs
         if (st.step >= numerics.n_steps or decided) and merged and status == "completed":
             msg = (f"nothing to do: {path} already reached t = {st.t:g}; give a later t_end "
                    "(--t-end) to continue it")
@@ -329,21 +330,27 @@ def _resume(path, *, t_end=None, progress=False, stop_wall_time=None, callback=N
 
 
 def _stop_rule(numerics, writer, st, path):
-    """The stop-when-decided rule (``Numerics.stop == "decided"``) with the samples up to ``st``
-    (the run's own history when resumed), or None."""
-    if numerics.stop != "decided":
+    """The stopping rule of ``Numerics.stop`` (``"decided"`` or ``"growth"``; None for ``"t_end"``)
+    with the samples up to ``st`` (the run's own history when resumed, read from its file by the
+    rule's ``SERIES``). The rule is that of the run's model (:func:`~.analysis.stopping.rule_for`: Ω
+    for the planar models; Ω and e_p, 3-vectors, for the 3D model; ``"growth"``: the classifier, then
+    the growth fit of the summary, planar only); the loop feeds it every saved state (``add_state``)."""
+    if numerics.stop == "t_end":
         return None
-    from .analysis.stopping import StopWhenDecided
+    from .analysis.stopping import rule_for
 
-    rule = StopWhenDecided.from_attrs(writer.attrs)
+    try:  # the classifier (and growth fit) of the run's own summary (planar or 3D)
+        rule = rule_for(writer.attrs, numerics.stop)
+    except ValueError as exc:
+        raise ParameterError(f"stop={numerics.stop!r}: {exc}") from None
     if st.step > 0 and path is not None:  # resumed: classify the whole run, not only the new part
         ds = open_run(path)
         t = np.asarray(ds["t"].values, dtype=float)
         keep = t <= st.t
         checked = np.rint(t[keep] / numerics.dt).astype(np.int64) % numerics.shape_stride == 0
-        rule.extend(t[keep], np.asarray(ds["omega"].values, dtype=float)[keep], checked)
+        rule.extend_series({k: np.asarray(ds[k].values, dtype=float)[keep] for k in rule.SERIES}, checked)
     else:
-        rule.add(st.t, st.omega)
+        rule.add_state(st)
     return rule
 
 
@@ -376,7 +383,10 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
     max_err = numerics.max_inextensibility_error
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        if "IPython" in sys.modules:  # a notebook's widget bar (tqdm.auto also imports asyncio, ~20 ms)
+            from tqdm.auto import tqdm
+        else:
+            from tqdm import tqdm
 
         bar = tqdm(
             total=round(numerics.t_end, 10), initial=round(st.t, 10), unit="t", unit_scale=False,
@@ -384,7 +394,7 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
             bar_format="{l_bar}{bar}| t={n:.4g}/{total:.4g} [{elapsed}<{remaining}, {rate_fmt}]",
         )
     status, message = "completed", ""
-    decider = _stop_rule(numerics, writer, st, path)  # Numerics.stop == "decided", else None
+    decider = _stop_rule(numerics, writer, st, path)  # Numerics.stop "decided"/"growth", else None
     t0 = time.perf_counter()
     last_bar = st.t
     good = st
@@ -410,7 +420,7 @@ def _run(stepper, st, writer, numerics, progress, stop_wall_time, callback, path
             if callback is not None:
                 callback(st)
             if decider is not None:
-                decider.add(st.t, st.omega)
+                decider.add_state(st)
             if st.step % shape_stride == 0 or st.step == n_steps:
                 writer.checkpoint(st)
                 if decider is not None and st.step < n_steps and decider.check().decided:
@@ -467,7 +477,7 @@ def _finite(st: State) -> bool:
 
 def _has_shapes(stepper) -> bool:
     """Whether the model has a filament whose shapes r(s) are saved (planar or 3D)."""
-    return stepper.model in ("full", "full3d")
+    return stepper.model in ("full", "full3d", "multi3d")
 
 
 def _reraise_interrupt(exc: SystemError) -> NoReturn:

@@ -44,7 +44,10 @@ value is still the simulations' own — the independent check —
 and the seed is reported beside it (``<name>_seed``, ``<name>_seed_source``, ``<name>_seed_runs``).
 A seed that cannot be computed (no sign change, no spinning state, a failed solve) leaves that search
 blind, with a note. ``seed=False`` is the blind search of earlier versions; a mapping
-``{"mu_cri1": value, "mu_cri2": value}`` gives the seeds.
+``{"mu_cri1": value, "mu_cri2": value}`` gives the seeds. With interactions
+(``base["hydrodynamics"] = "rpy"``) μ̄_cri1 is seeded by the interacting stepper's own onset at the
+runs' Δt (:func:`elastoquincke.stability.interactions.critical_mu1` on min(N, 41) points) and μ̄_cri2
+is searched unseeded (the spinning branch is the local model's); the sources say so.
 
 Stop when decided (``stop="decided"``, the default of both functions): every run of the search ends
 as soon as the shared classifier has decided its regime (``Numerics(stop="decided")``,
@@ -472,6 +475,8 @@ def threshold_seeds(
     sources: dict[str, str] = {}
     if kw.get("filament") is False:
         return values, {w: "no filament: no threshold" for w in which}
+    if kw.get("hydrodynamics", "local") != "local":
+        return _interacting_seeds(base, which, kw)
     cri1 = math.nan
     if "mu_cri1" in which or ("mu_cri2" in which and (spinning_mu is None or below_mu is None)):
         from .stability.linear import critical_mu1
@@ -510,6 +515,46 @@ def threshold_seeds(
                 sources["mu_cri2"] = f"fold of the spinning branch (N = {n}, continued from {hi:.6g})"
                 break
             sources["mu_cri2"] = f"no fold of the spinning branch in [{lo:g}, {hi:g}]"
+    return values, sources
+
+
+#: Grid of the seed of μ̄_cri1 with interactions: the interacting step map costs 8(2N + 8) steps
+#: (:mod:`elastoquincke.stability.interactions`); the seed moves by 1.3 % from N = 41 to 201 at
+#: Ē = 1.5, α = 0.3 (docs/hydrodynamics.md), which the widening seeded bracket absorbs
+INTERACTING_SEED_N = 41
+
+
+def _interacting_seeds(base: Mapping[str, Any], which: Sequence[str], kw: Mapping[str, Any]
+                       ) -> tuple[dict[str, float], dict[str, str]]:
+    """Seeds with interactions (``hydrodynamics != "local"``): μ̄_cri1 where the leading eigenvalue of
+    the interacting stepper's linearised step has |λ| = 1 at the runs' Δt (the simulator's own onset,
+    :func:`elastoquincke.stability.interactions.critical_mu1`, ``mu_sim_dt``) on min(N, 41) points;
+    μ̄_cri2 is searched unseeded (the spinning branch of :mod:`.stability.spinning` is the local
+    model's)."""
+    values: dict[str, float] = {}
+    sources: dict[str, str] = {}
+    if "mu_cri2" in which:
+        sources["mu_cri2"] = ("no seed with interactions (the exact spinning branch is the local model's): "
+                              "searched unseeded")
+    if "mu_cri1" not in which:
+        return values, sources
+    from .stability.interactions import critical_mu1
+
+    n = min(int(base.get("n", 201)), INTERACTING_SEED_N)
+    dt = float(base.get("dt") or 5e-3)
+    info: dict[str, Any] = {}
+    try:
+        critical_mu1(float(base["E"]), float(base["alpha"]), n, dt, extrapolate=False, info=info, **kw)
+    except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
+        sources["mu_cri1"] = f"exact stability with interactions failed: {exc}"
+        return values, sources
+    mu = float(info.get("mu_sim_dt", math.nan))
+    if math.isfinite(mu):
+        values["mu_cri1"] = mu
+        sources["mu_cri1"] = (f"exact stability with interactions: |lambda| = 1 of the interacting step map "
+                              f"(N = {n}, dt = {dt:g})")
+    else:
+        sources["mu_cri1"] = "exact stability with interactions: no crossing bracketed, searched unseeded"
     return values, sources
 
 

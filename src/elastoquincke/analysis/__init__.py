@@ -16,7 +16,8 @@ On plain NumPy arrays ``(t, x)`` (:mod:`.signals`, :mod:`.regimes`, :mod:`.swimm
 * :func:`torque_balance` — torque decomposition and opposite-sign fraction (Fig. 9);
 * :func:`interp_quadratic`, :func:`mean_between` — three-point interpolation, time average;
 * :class:`StopWhenDecided` — the stopping rule of ``Numerics(stop="decided")``: :func:`classify` on
-  the samples so far, evaluated at geometrically spaced times (:class:`Decision`).
+  the samples so far, evaluated at geometrically spaced times (:class:`Decision`);
+  :class:`StopWhenGrowthKnown` — that of ``stop="growth"``: decided, or the growth fit known.
 
 On a result Dataset (``docs/conventions.md``): :func:`summarize` (also from a netCDF path or a
 ``Result``) — the one summary of a run, dispatched on the dataset's ``model`` attribute to
@@ -42,7 +43,7 @@ from .signals import (
     parabola_vertex,
     periodic_state,
 )
-from .stopping import Decision, StopWhenDecided
+from .stopping import Decision, StopWhenDecided, StopWhenGrowthKnown
 from .summary import (
     SUMMARISERS,
     load_dataset,
@@ -81,6 +82,7 @@ __all__ = [
     "summary_to_json",
     "Decision",
     "StopWhenDecided",
+    "StopWhenGrowthKnown",
     "SwimResult",
     "swim_speed",
     "swim_velocity",

@@ -317,6 +317,7 @@ SUMMARISERS = {
     "prescribed": summarize_prescribed,
     "full3d": summarize_3d,  # the three-dimensional model (Params(motion="3d")), analysis/three_d.py
     "particle3d": summarize_3d,
+    "multi3d": summarize_3d,  # several filaments in 3D (Params.clamps); the sphere's series are the same
 }
 
 

@@ -45,13 +45,22 @@ def _runner(fast, workers, scheduler, scheduler_file):
     help="directory for figN.png and figN.json (created if missing)",
 )
 @_common
+@click.option("--hydrodynamics", type=click.Choice(["local", "rpy"]), default="local", show_default=True,
+              help="figure 7 only: local (the paper) or rpy (hydrodynamic interactions, RPY blobs); rpy "
+                   "forces the paper scheme, the only one with interactions, at dt <= 5e-3, and writes "
+                   "fig7-rpy.png")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
-def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, as_json):
+def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, hydrodynamics, as_json):
     """Regenerate paper figure NUMBER from cached runs (computing the missing ones); NUMBER 3d is the
     figure of the three-dimensional model (beyond the paper).
 
     Example: elastoquincke figure 6 --out figures/   (add --fast for a coarse version in seconds)
     """
+    model = {}
+    if hydrodynamics != "local":
+        if number != "7":
+            raise ParameterError(f"--hydrodynamics is an option of figure 7 only, got figure {number}")
+        model["hydrodynamics"] = hydrodynamics
     use_file_backend()
     from ..figures.reproduce import figure_module
 
@@ -59,7 +68,7 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
     try:
         with sigterm_as_interrupt(), runner:
             res = figure_module(number).make(
-                Path(out), fast=fast, cache_dir=cache, runner=runner, progress=progress
+                Path(out), fast=fast, cache_dir=cache, runner=runner, progress=progress, **model
             )
     except KeyboardInterrupt:
         click.echo(

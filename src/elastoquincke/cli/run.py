@@ -14,6 +14,31 @@ from ..params import HYDRODYNAMICS, MOTIONS, Numerics, ParameterError, Params, l
 from ._app import echo_json, main, use_file_backend
 from ._options import FINITE, GRID_POINTS, IMAGE, NONNEGATIVE, POSITIVE, OutDir, OutFile
 
+
+class _ClampList(click.ParamType):
+    """``--clamps``: "β1,χ1;β2,χ2;…" (radians) → ((β1, χ1), (β2, χ2), …); the ranges are checked by
+    ``Params`` (:class:`~elastoquincke.params.ParameterError` naming the pair)."""
+
+    name = "pairs"
+
+    def convert(self, value, param, ctx):
+        if not isinstance(value, str):
+            return value
+        pairs = []
+        for k, item in enumerate(value.split(";")):
+            parts = [x.strip() for x in item.split(",")]
+            try:
+                nums = [float(x) for x in parts]
+            except ValueError:
+                nums = None
+            if nums is None or len(nums) != 2 or not all(math.isfinite(x) for x in nums):
+                self.fail(f'filament {k + 1}: {item.strip()!r} is not a pair of finite numbers '
+                          '"clamp_angle,clamp_tangent_angle" (radians); e.g. --clamps "0,0;1.5708,1.5708"',
+                          param, ctx)
+            pairs.append(tuple(nums))
+        return tuple(pairs)
+
+
 _PARAM_FLAGS = [
     click.option("--E", "E", type=FINITE, help="field strength Ē = E/E_cri  [required]"),
     click.option("--mu", type=FINITE, help="elasto-electro-viscous number μ̄  [required]"),
@@ -24,7 +49,7 @@ _PARAM_FLAGS = [
     click.option("--beta-p", "beta_p", type=NONNEGATIVE, help="inextensibility penalty β_p (default 100)"),
     click.option("--no-filament", "no_filament", is_flag=True, help="a lone Quincke sphere"),
     click.option("--motion", type=click.Choice(MOTIONS), default=None,
-                 help="planar (default, the paper) or 3d (unconstrained; needs --scheme paper)"),
+                 help="planar (default, the paper) or 3d (unconstrained; --scheme bdf2 or paper)"),
     click.option("--hydrodynamics", type=click.Choice(HYDRODYNAMICS), default=None,
                  help="local (default, the paper's resistive-force drag) or rpy (interactions; "
                  "planar, --scheme paper)"),
@@ -34,6 +59,10 @@ _PARAM_FLAGS = [
                  help="3d: polar angle (rad) of the clamp point from -e_p (default 0)"),
     click.option("--clamp-tangent-angle", "clamp_tangent_angle", type=FINITE,
                  help="3d: angle (rad) of the clamped tangent from -e_p (default 0: radial clamp)"),
+    click.option("--clamps", "clamps", type=_ClampList(), default=None,
+                 help='3d: several filaments, one "clamp_angle,clamp_tangent_angle" pair (rad) per '
+                 'filament, separated by ";", e.g. "0,0;1.5708,1.5708" (default: the one filament of '
+                 "--clamp-angle/--clamp-tangent-angle)"),
 ]
 _NUMERIC_FLAGS = [
     click.option("--n", type=GRID_POINTS, help="grid points on the filament N (default 201)"),
@@ -55,8 +84,9 @@ _NUMERIC_FLAGS = [
     click.option("--atol", type=POSITIVE, help="bdf2-adaptive: absolute error per step (default 1e-12)"),
     click.option("--max-inextensibility-error", "max_inextensibility_error", type=POSITIVE,
                  help="stop as blown up when max | |r_s| - 1 | exceeds this (default 0.05)"),
-    click.option("--until", "stop", type=str, help="t_end (default: run to --t-end) or decided (stop "
-                 "as soon as the regime is classified, at --t-end at the latest)"),
+    click.option("--until", "stop", type=str, help="t_end (default: run to --t-end), decided (stop "
+                 "as soon as the regime is classified, at --t-end at the latest) or growth (decided, or "
+                 "the growth rate of the linear phase known; planar runs)"),
 ]
 
 #: Largest filament grid the CLI accepts (the cost of a step grows like N, the shapes in memory too).

@@ -23,11 +23,14 @@ from ._options import (
     POSITIVE_VALUES,
     OutDir,
     OutFile,
+    hydrodynamics_option,
     physics_options,
 )
 
 #: grid points of the exact stability by default (:data:`elastoquincke.stability.linear.DEFAULT_N`)
 DEFAULT_N = 201
+#: ... and with interactions (:data:`elastoquincke.stability.interactions.DEFAULT_N`)
+HYDRO_N = 101
 
 
 def _params(E, mu, alpha, eps, R, S) -> Params:
@@ -66,20 +69,38 @@ def _mu_range(value, ctx, param) -> list[float]:
 @click.option("--alpha", required=True, type=POSITIVE, help="size ratio A/L")
 @click.option("--mu", required=True, type=POSITIVE_VALUES,
               help="EEV number mu: value, list a,b,c or range start:stop:step")
-@click.option("--n", default=DEFAULT_N, show_default=True, type=GRID_POINTS, help="grid points N")
+@click.option("--n", default=None, type=GRID_POINTS,
+              help=f"grid points N  [default: {DEFAULT_N}; {HYDRO_N} with --hydrodynamics rpy]")
 @click.option("--frame", default="lab", show_default=True, type=click.Choice(["lab", "corotating"]),
-              help="formulation of the linearised DAE (same physical spectrum)")
+              help="formulation of the linearised DAE (same physical spectrum; local model only)")
 @click.option("--spectrum", "n_spec", default=0, type=NONNEGATIVE_INT,
               help="also print this many leading physical eigenvalues (dense spectrum)")
+@hydrodynamics_option
+@click.option("--dt", default=5e-3, show_default=True, type=POSITIVE,
+              help="--hydrodynamics rpy: time step of the step map (sigma at dt and dt/2, extrapolated)")
 @physics_options
-def stability_command(E, alpha, mu, n, frame, n_spec, eps, R, S, as_json):
+def stability_command(E, alpha, mu, n, frame, n_spec, hydrodynamics, dt, eps, R, S, as_json):
     """Exact linear stability of the stationary state of the discretised full model.
 
     Leading physical eigenvalue sigma = sigma_r + i sigma_i of the linearised DAE (same operators as
     the simulator; neutral rotation/translation modes removed). Grows if sigma_r > 0.
+
+    With --hydrodynamics rpy (the RPY interaction model, planar, the paper's scheme): the eigenvalues
+    lambda of the linearised step of the interacting simulator about the stationary state,
+    sigma = (1 - 1/lambda)/dt at dt and dt/2 and their Richardson extrapolation (printed as sigma_r,
+    sigma_i); sigma_log_r = log|lambda|/dt is what a run at dt measures. Seconds per mu at N = 41,
+    about a minute at N = 101.
     """
+    if hydrodynamics != "local":
+        if frame != "lab":
+            raise ParameterError(f"--frame {frame} is a formulation of the local model's DAE; with "
+                                 f"--hydrodynamics {hydrodynamics} the step map is used (leave --frame out)")
+        _stability_hydro(E, alpha, mu, HYDRO_N if n is None else n, n_spec, hydrodynamics, dt, eps, R, S,
+                         as_json)
+        return
     from ..stability import linear
 
+    n = DEFAULT_N if n is None else n
     E_v, a_v, mus = E, alpha, mu
     rows = []
     for m in mus:
@@ -106,6 +127,39 @@ def stability_command(E, alpha, mu, n, frame, n_spec, eps, R, S, as_json):
     else:
         echo_table([{k: r[k] for k in ("E", "alpha", "mu", "n", "sigma_r", "sigma_i", "period", "wall_s")}
                     for r in rows])
+
+
+def _stability_hydro(E, alpha, mus, n, n_spec, hydrodynamics, dt, eps, R, S, as_json):
+    """``stability --hydrodynamics rpy``: the step map of the interacting stepper
+    (:mod:`elastoquincke.stability.interactions`)."""
+    import time
+
+    from ..stability import interactions
+
+    rows = []
+    for m in mus:
+        p = _params(E, m, alpha, eps, R, S).replace(hydrodynamics=hydrodynamics)
+        t0 = time.perf_counter()
+        s1 = interactions.step_spectrum(p, n, dt)
+        s2 = interactions.step_spectrum(p, n, dt / 2)
+        sig = (4 * s2.sigma - s1.sigma) / 3
+        row = {"E": p.E, "mu": p.mu, "alpha": p.alpha, "n": n, "hydrodynamics": hydrodynamics, "dt": dt,
+               "sigma_r": sig.real, "sigma_i": abs(sig.imag),
+               "period": 2 * math.pi / abs(sig.imag) if sig.imag else math.inf,
+               "sigma_r_dt": s1.sigma_r, "sigma_r_dt2": s2.sigma_r,
+               "sigma_log_r": float(s1.sigma_log.real), "max_abs_lambda": s1.max_abs,
+               "wall_s": time.perf_counter() - t0}
+        if n_spec:
+            be = (1.0 - 1.0 / s1.slow) / dt
+            lead = [z for z in be if z.imag >= 0][:n_spec]
+            row["spectrum"] = [[float(z.real), float(z.imag)] for z in lead]
+        row["growing"] = row["sigma_r"] > 0
+        rows.append(row)
+    if as_json:
+        echo_json(rows[0] if len(rows) == 1 else {"rows": rows})
+    else:
+        echo_table([{k: r[k] for k in ("E", "alpha", "mu", "n", "sigma_r", "sigma_i", "period", "sigma_log_r",
+                                       "wall_s")} for r in rows])
 
 
 @main.command("continue")

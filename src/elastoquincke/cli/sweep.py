@@ -30,6 +30,8 @@ _AXES = [
     ("--eps-P", "eps_P", "initial dipole perturbation ε_P (default 1e-3)"),
     ("--theta0", "theta0", "initial orientation angle θ₀ (default 0)"),
     ("--scheme", "scheme", "time scheme: bdf2 (default) or paper"),
+    ("--hydrodynamics", "hydrodynamics", "hydrodynamic interactions: local (default, the paper) or rpy "
+     "(RPY blobs, planar; implemented for the paper scheme only, which is then the default scheme)"),
     ("--max-inextensibility-error", "max_inextensibility_error", "blow-up threshold (default 0.05)"),
     ("--stop", "stop", "t_end (default) or decided: end each run once its regime is decided"),
     ("--method", "method", "minimal model: solve_ivp method (default DOP853)"),
@@ -87,7 +89,7 @@ def axes_from_flags(flags: dict, *, single: tuple[str, ...] = ()) -> dict:
         spec = flags.get(name)
         if spec is None:
             continue
-        if name in ("scheme", "method", "stop"):
+        if name in ("scheme", "method", "stop", "hydrodynamics"):
             values = [s.strip() for s in str(spec).split(",") if s.strip()]
         else:
             values = parse_values(spec, AXIS_FLAG[name].lstrip("-"))
@@ -100,6 +102,21 @@ def axes_from_flags(flags: dict, *, single: tuple[str, ...] = ()) -> dict:
             raise ParameterError(f"{AXIS_FLAG[name]} takes one value here, got {len(values)}")
         axes[name] = values
     return axes
+
+
+def hydrodynamics_scheme(axes: dict, base: dict, model: str = "full") -> None:
+    """With ``--hydrodynamics rpy`` and no scheme given (flag or config), the scheme is ``paper``,
+    the only one with interactions (:mod:`elastoquincke.numerics.hydro_stepper`); an explicit other
+    scheme, the minimal model or ``motion="3d"`` is refused later by the sweep's compatibility check
+    (:func:`elastoquincke.sweep.run_sweep`) or here, with one line."""
+    hyd = list(axes.get("hydrodynamics", [])) + ([base["hydrodynamics"]] if "hydrodynamics" in base else [])
+    if not any(h != "local" for h in hyd):
+        return
+    if model == "minimal":
+        raise ParameterError("--hydrodynamics is an option of the full model (sphere + filament), "
+                             "not of --model minimal")
+    if "scheme" not in axes and "scheme" not in base:
+        base["scheme"] = "paper"
 
 
 def _config_base(config: str | None) -> dict:
@@ -204,6 +221,7 @@ def sweep(
     base = _config_base(config)
     if no_filament:
         base["filament"] = False
+    hydrodynamics_scheme(axes, base, model)
     kw = dict(retry_failed=retry_failed, progress=progress)
     if stream_min_steps is not None:
         kw["stream_min_steps"] = stream_min_steps
@@ -284,7 +302,8 @@ def sweep(
     default=True,
     show_default=True,
     help="bracket each threshold around its known value first (exact mu_cri1 of the discretised "
-    "model, fold of the spinning branch for mu_cri2), or search blind",
+    "model, fold of the spinning branch for mu_cri2; with --hydrodynamics rpy: mu_cri1 from the "
+    "interacting step map at N <= 41, mu_cri2 blind), or search blind",
 )
 @_runner_options
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
@@ -322,6 +341,7 @@ def thresholds(
     base = {k: v[0] for k, v in axes.items() if k != "mu"}
     if no_filament:
         base["filament"] = False
+    hydrodynamics_scheme({}, base)
     runner = _runner(workers, scheduler, scheduler_file)
     try:
         with sigterm_as_interrupt(), runner:

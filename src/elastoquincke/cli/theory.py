@@ -13,6 +13,7 @@ import click
 from ..params import ParameterError, Params
 from ._app import echo_json, echo_table, main, use_file_backend
 from ._options import (
+    GRID_POINTS,
     IMAGE,
     NONNEGATIVE,
     NONNEGATIVE_VALUES,
@@ -50,6 +51,20 @@ def _exact_critical(E: float, alpha: float, *, eps: float = 0.01, R: float | Non
     from ..stability.linear import critical_mu1_exact
 
     return critical_mu1_exact(E, alpha, eps=eps, R=R, S=S)
+
+
+def _exact_critical_at(hydrodynamics: str, n: int | None):
+    """The ``exact`` model of ``critical`` on the grid ``n`` (None: the module's default), with
+    interactions for ``hydrodynamics="rpy"``
+    (:func:`elastoquincke.stability.interactions.critical_mu1_exact`)."""
+    def fn(E: float, alpha: float, *, eps: float = 0.01, R: float | None = None, S: float | None = None):
+        if hydrodynamics == "local":
+            from ..stability.linear import DEFAULT_N, critical_mu1_exact
+        else:
+            from ..stability.interactions import DEFAULT_N, critical_mu1_exact
+        return critical_mu1_exact(E, alpha, eps=eps, R=R, S=S, n=DEFAULT_N if n is None else n)
+
+    return fn
 
 
 #: The models of ``critical --model``, in one place: name → fn(E, alpha, *, eps, R, S) -> μ̄_cri1.
@@ -140,10 +155,26 @@ def _plot_sigma(path, rows, mu_c, E, alpha, model):
                    "stability (exact)")
 @click.option("--plot", "plot_file", default=None, type=OutFile(IMAGE),
               help="save mu_cri1 versus E for each alpha (like Fig. 14) to this image (png, pdf, svg, ...)")
+@hydrodynamics_option
+@click.option("--n", default=None, type=GRID_POINTS,
+              help="--model exact: grid points N  [default: 201; 101 with --hydrodynamics rpy]")
 @physics_options
-def critical_command(E, alpha, model, plot_file, eps, R, S, as_json):
-    """Critical EEV number mu_cri1(E, alpha) where sigma_r = 0 (onset of self-oscillation)."""
+def critical_command(E, alpha, model, plot_file, hydrodynamics, n, eps, R, S, as_json):
+    """Critical EEV number mu_cri1(E, alpha) where sigma_r = 0 (onset of self-oscillation).
+
+    With --model exact --hydrodynamics rpy: the zero of the leading sigma_r of the linearised step of
+    the interacting simulator (planar, the paper's scheme) at dt = 5e-3 and 2.5e-3, Richardson
+    extrapolated (elastoquincke.stability.interactions; minutes per point at N = 101).
+    """
+    if hydrodynamics != "local" and model != "exact":
+        lsa = ", ".join(m for m in CRITICAL_MODELS if m != "exact")
+        raise ParameterError(f"--hydrodynamics {hydrodynamics} needs --model exact (the LSA models {lsa} "
+                             "are the paper's local drag)")
+    if n is not None and model != "exact":
+        raise ParameterError(f"--n is the grid of --model exact, got --model {model}")
     fn = CRITICAL_MODELS[model]
+    if model == "exact" and (hydrodynamics != "local" or n is not None):
+        fn = _exact_critical_at(hydrodynamics, n)
     if plot_file:
         E = [1.1 + 0.05 * k for k in range(13)] if E is None else E  # 1.1:1.7:0.05
         alpha = [0.2, 0.3, 0.4, 0.5] if alpha is None else alpha
@@ -159,7 +190,7 @@ def critical_command(E, alpha, model, plot_file, eps, R, S, as_json):
             p = _params(e, 1.0, a, eps_v, R_v, S_v)  # validates E, alpha, eps (mu is the unknown)
             mu_c = fn(p.E, p.alpha, eps=p.eps, R=R_v, S=S_v)
             rows.append({"E": p.E, "alpha": p.alpha, "eps": p.eps, "model": model,
-                         "mu_cri1": _nan_to_none(float(mu_c))})
+                         "hydrodynamics": hydrodynamics, "mu_cri1": _nan_to_none(float(mu_c))})
     if plot_file:
         _plot_critical(plot_file, rows, model)
     if as_json:

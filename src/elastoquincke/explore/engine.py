@@ -24,11 +24,24 @@ experiment would (a new stepper is built for the new parameters):
 * The multistep history of the BDF2 scheme is dropped at every change (the next step is backward
   Euler, as at the start of a run).
 
+Motion (``motion``: ``"planar"``, the paper's restriction, or ``"3d"``, ``Params(motion="3d")``,
+``docs/three_d.md``) and the out-of-plane perturbation ``eps_P_out`` restart the run. A 3D run uses
+the paper scheme (``scheme="paper"``, whatever the planar scheme is) at Δt ≤ :data:`DT_3D` (its
+stability limit); back in planar the explorer's own scheme and Δt return, and ``eps_P_out`` is set to
+0 (a planar run refuses it, :func:`~elastoquincke.params.check_compatible`). A 3D frame carries
+r(s) − x_p in x, y, z, e_p, Ω and x_p as 3-vectors; the kick of :meth:`Explorer.perturb` then goes in
+a random direction of the body's (P_N, P_Q) plane, and a change of α shifts the filament along −e_p
+(the radial clamp). From the rest state along E one kick (ε_P with ε_out) keeps the motion in the plane
+that contains E and the kick (the symmetry about E, ``docs/three_d.md``); a later kick in another
+direction (:meth:`Explorer.perturb`) takes it out of that plane.
+
 The measurements (:meth:`Explorer.metrics`) are those of the package's own analysis of a finished run
 — :func:`elastoquincke.analysis.classify`, :func:`~elastoquincke.analysis.periodic_state`,
 :func:`~elastoquincke.analysis.swim_speed` — applied to the recent history: the samples since the last
 change of parameters (or reset), at most the last ``window`` time units. They are therefore
-conservative: "undecided — still growing: run longer" until the recent history has settled.
+conservative: "undecided — still growing: run longer" until the recent history has settled. In 3D
+they are :func:`~elastoquincke.analysis.three_d.classify_3d` (the 3D regimes, |Ω|, ``out_of_plane``,
+the swimming velocity) on the same recent history.
 """
 
 from __future__ import annotations
@@ -47,7 +60,8 @@ import numpy as np
 from ..params import Numerics, ParameterError, Params
 from ._stepper import base_tangent, build_stepper
 
-__all__ = ["Explorer", "Frame", "DEFAULT_PARAMS", "DEFAULT_NUMERICS", "STEERABLE", "parse_value"]
+__all__ = ["Explorer", "Frame", "DEFAULT_PARAMS", "DEFAULT_NUMERICS", "STEERABLE", "RESTARTING", "MOTIONS",
+           "SCHEME_3D", "parse_value"]
 
 #: What the explorer starts with: the swimmer of the paper's Fig. 7b.
 DEFAULT_PARAMS = Params(E=1.5, mu=825.0, alpha=0.3)
@@ -57,13 +71,25 @@ DEFAULT_PARAMS = Params(E=1.5, mu=825.0, alpha=0.3)
 DEFAULT_NUMERICS = Numerics(n=51, dt=1e-2, t_end=1000.0, eps_P=0.05)
 #: Parameters that may be changed while running (the rest of Params is fixed at start-up).
 STEERABLE = ("E", "mu", "alpha")
-#: Numerics that may be changed (they restart the run).
-RESTARTING = ("n", "dt")
+#: Settings that may be changed and restart the run: numerics, the motion (a Params field) and the
+#: out-of-plane perturbation (a Numerics field, 3D only).
+RESTARTING = ("n", "dt", "motion", "eps_P_out")
+#: Values of ``motion`` (:data:`elastoquincke.params` ``Params.motion``).
+MOTIONS = ("planar", "3d")
+#: The scheme of the explorer's 3D runs and its largest Δt (module docstring): the paper's lagged-tension
+#: scheme is stable for β_p Δt ≲ 0.5, Δt ≤ 5e-3 at the default β_p (its own default step).
+SCHEME_3D = "paper"
+DT_3D = 5e-3
+#: Columns of a 3D sample (a planar one is (t, Ω, y_p, z_p)).
+_COLUMNS_3D = ("t", "omega_magnitude", "x_p", "y_p", "z_p", "omega_x", "omega_y", "omega_z", "e_p_x",
+               "e_p_y", "e_p_z")
 
 
 def parse_value(name: str, value: Any) -> Any:
     """A value from the page: a number, or text that reads as one; other text is passed on unchanged,
     for :class:`Params` / :class:`Numerics` to refuse with their own message."""
+    if name == "motion":
+        return str(value).strip().lower()
     if isinstance(value, str):
         text = value.strip()
         try:
@@ -79,9 +105,13 @@ class Frame:
 
     seq: int
     t: float
+    #: Ω (planar) or |Ω| (3D)
     omega: float
+    #: θ (planar) or the tilt of e_p from E, arccos(e_p·e_z) (3D)
     theta: float
-    x_p: tuple[float, float]
+    #: (y_p, z_p) or (x_p, y_p, z_p)
+    x_p: tuple
+    #: r(s), shape (N, 2) or (N, 3)
     r: np.ndarray
     paused: bool
     message: str
@@ -89,6 +119,9 @@ class Frame:
     #: index of the first sample not yet in the trace before this frame
     n_samples: int = 0
     metrics: dict = field(default_factory=dict)
+    #: 3D only: Ω and e_p (lab 3-vectors)
+    omega_vec: tuple | None = None
+    e_p: tuple | None = None
 
 
 class Explorer:
@@ -103,6 +136,10 @@ class Explorer:
             raise ParameterError(f"speed (simulated time per second) must be > 0, got {speed!r}")
         if not (1 <= fps <= 120):
             raise ParameterError(f"fps (frames per second) must be between 1 and 120, got {fps!r}")
+        self._planar = ({"scheme": numerics.scheme, "dt": numerics.dt} if params.motion != "3d"
+                        else {"scheme": DEFAULT_NUMERICS.scheme, "dt": DEFAULT_NUMERICS.dt})
+        if params.motion == "3d":
+            numerics = numerics.replace(scheme=SCHEME_3D, dt=min(numerics.dt, DT_3D))
         self.params, self.numerics = params, numerics
         self.speed, self.fps = float(speed), float(fps)
         self.window, self.metrics_every = window, metrics_every
@@ -119,7 +156,7 @@ class Explorer:
         self._seq = 0
         self._frame: Frame | None = None
         n_keep = int(math.ceil(2 * window / numerics.save_every)) + 1
-        self._samples: collections.deque = collections.deque(maxlen=n_keep)  # (t, Ω, y_p, z_p)
+        self._samples: collections.deque = collections.deque(maxlen=n_keep)  # (t, Ω, y_p, z_p) or 3D
         self._n_samples = 0
         self._segment_start = 0  # sample index of the last change of parameters
         self._build(reset=True)
@@ -156,10 +193,39 @@ class Explorer:
     def stopped(self) -> bool:
         return self._stop.is_set()
 
+    @property
+    def three_d(self) -> bool:
+        """Whether the run is the 3D model (``params.motion == "3d"``)."""
+        return self.params.motion == "3d"
+
+    def _restart_settings(self, params: Params, numerics: Numerics, p_changes: dict,
+                          n_changes: dict) -> tuple[Params, Numerics]:
+        """``params``, ``numerics`` with the restarting changes (motion, eps_P_out, n, dt) applied and
+        made consistent (module docstring: the 3D scheme; eps_P_out = 0 in planar), checked by
+        :func:`~elastoquincke.params.check_compatible` (ParameterError)."""
+        from ..params import check_compatible
+
+        old, motion = params.motion, p_changes.get("motion", params.motion)
+        if not isinstance(motion, str) or motion not in MOTIONS:
+            raise ParameterError(f"motion must be one of {', '.join(MOTIONS)}, got {motion!r}")
+        planar = {"scheme": numerics.scheme, "dt": numerics.dt} if old != "3d" else self._planar
+        params = params.replace(**p_changes) if p_changes else params
+        numerics = numerics.replace(**n_changes) if n_changes else numerics
+        if motion == "3d" and old != "3d":
+            dt = numerics.dt if "dt" in n_changes else min(numerics.dt, DT_3D)
+            numerics = numerics.replace(scheme=SCHEME_3D, dt=dt)
+        elif motion != "3d" and old == "3d":
+            keep = {} if "eps_P_out" in n_changes else {"eps_P_out": 0.0}
+            back = {k: v for k, v in planar.items() if k not in n_changes}
+            numerics = numerics.replace(phi0=0.0, **back, **keep)
+        check_compatible(params, numerics)
+        return params, numerics
+
     def set(self, values: dict[str, Any]) -> dict[str, Any]:
-        """Change parameters (``E``, ``mu``, ``alpha``), numerics (``n``, ``dt``: restart the run) or
-        ``speed``. Validated here with :class:`Params` / :class:`Numerics` (``ParameterError`` with their
-        message, nothing changed); applied by the stepping thread. Returns the new settings."""
+        """Change parameters (``E``, ``mu``, ``alpha``), settings that restart the run (``n``, ``dt``,
+        ``motion``, ``eps_P_out``) or ``speed``. Validated here with :class:`Params` / :class:`Numerics`
+        (``ParameterError`` with their message, nothing changed); applied by the stepping thread.
+        Returns the new settings."""
         values = dict(values)
         unknown = sorted(set(values) - set(STEERABLE) - set(RESTARTING) - {"speed"})
         if unknown:
@@ -173,12 +239,15 @@ class Explorer:
             if isinstance(speed, str) or isinstance(speed, bool) or not (
                     isinstance(speed, (int, float)) and math.isfinite(speed) and speed > 0):
                 raise ParameterError(f"speed (simulated time per second) must be a number > 0, got {speed!r}")
-        p_changes = {k: v for k, v in parsed.items() if k in STEERABLE}
-        n_changes = {k: v for k, v in parsed.items() if k in RESTARTING}
+        p_changes = {k: v for k, v in parsed.items() if k in STEERABLE or k == "motion"}
+        n_changes = {k: v for k, v in parsed.items() if k in RESTARTING and k != "motion"}
         # validated now (the error goes to the caller); applied later on top of whatever the stepping
         # thread has by then, so that two quick changes of different parameters both hold
         new_params = self.params.replace(**p_changes) if p_changes else None
         new_numerics = self.numerics.replace(**n_changes) if n_changes else None
+        if n_changes or "motion" in p_changes:
+            new_params, new_numerics = self._restart_settings(self.params, self.numerics, p_changes,
+                                                              n_changes)
         self._commands.put(("set", p_changes, n_changes, speed))
         return {
             "params": (new_params or self.params).to_dict(),
@@ -200,7 +269,8 @@ class Explorer:
         self._commands.put(("reset",))
 
     def perturb(self, size: float = 0.05) -> None:
-        """Kick the dipole: P_Q += ±size × |P^∞| (|P^∞| = κη̄Ē, eq. base-dipole), a random sign."""
+        """Kick the dipole: P_Q += ±size × |P^∞| (|P^∞| = κη̄Ē, eq. base-dipole), a random sign; in 3D
+        (P_N, P_Q) += size × |P^∞| × a random unit vector of that plane."""
         self._commands.put(("perturb", float(size)))
 
     def wait_frame(self, after_seq: int, timeout: float = 1.0) -> Frame | None:
@@ -255,7 +325,13 @@ class Explorer:
                 self._paused = self._halted = False
         elif kind == "perturb":
             p, st = self.params, self._state.copy()
-            st.P_Q += random.choice((-1.0, 1.0)) * cmd[1] * p.kappa * p.eta * max(p.E, 1e-12)
+            size = cmd[1] * p.kappa * p.eta * max(p.E, 1e-12)
+            if self.three_d:  # body components (P_N, P_Q, P_3)
+                a = random.uniform(0.0, 2.0 * math.pi)
+                st.P[0] += size * math.cos(a)
+                st.P[1] += size * math.sin(a)
+            else:
+                st.P_Q += random.choice((-1.0, 1.0)) * size
             st.history = None
             self._state = st
             self._new_segment()
@@ -264,11 +340,11 @@ class Explorer:
             if speed is not None:
                 self.speed = float(speed)
             new_params = self.params.replace(**p_changes) if p_changes else None
-            new_numerics = self.numerics.replace(**n_changes) if n_changes else None
-            if new_numerics is not None:
-                self.numerics = new_numerics
-                if new_params is not None:
-                    self.params = new_params
+            if n_changes or "motion" in p_changes:
+                if not self.three_d:  # what the planar run comes back to (module docstring)
+                    self._planar = {"scheme": self.numerics.scheme, "dt": self.numerics.dt}
+                self.params, self.numerics = self._restart_settings(self.params, self.numerics, p_changes,
+                                                                    n_changes)
                 self._samples = collections.deque(
                     maxlen=int(math.ceil(2 * self.window / self.numerics.save_every)) + 1)
                 self._build(reset=True)
@@ -279,9 +355,14 @@ class Explorer:
     def _change_params(self, new: Params) -> None:
         old, st = self.params, self._state.copy()
         scale = new.eta / old.eta
-        st.P_Q *= scale
-        st.P_3 *= scale
-        if new.alpha != old.alpha and st.r is not None:
+        if self.three_d:
+            st.P = st.P * scale
+            if new.alpha != old.alpha and st.r is not None:
+                st.r = st.r - (new.alpha - old.alpha) * st.e_p[None, :]
+        else:
+            st.P_Q *= scale
+            st.P_3 *= scale
+        if not self.three_d and new.alpha != old.alpha and st.r is not None:
             st.r = st.r + (new.alpha - old.alpha) * base_tangent(st.theta)[None, :]
         st.history = None
         self.params = new
@@ -297,8 +378,13 @@ class Explorer:
 
     def _record(self) -> None:
         st = self._state
+        if self.three_d:
+            om, ep, xp = np.asarray(st.omega, float), st.e_p, st.x_p
+            row = (st.t, float(np.linalg.norm(om)), *map(float, xp), *map(float, om), *map(float, ep))
+        else:
+            row = (st.t, st.omega, float(st.x_p[0]), float(st.x_p[1]))
         with self._cond:
-            self._samples.append((st.t, st.omega, float(st.x_p[0]), float(st.x_p[1])))
+            self._samples.append(row)
             self._n_samples += 1
 
     def _blown(self, why: str) -> None:
@@ -359,7 +445,7 @@ class Explorer:
         while self._state.t < goal - 1e-9 * dt:
             new = step(self._state)
             n_steps += 1
-            if not math.isfinite(new.omega):
+            if not np.all(np.isfinite(new.omega)):
                 self._blown("Ω is no longer finite")
                 return
             self._state = new
@@ -380,24 +466,33 @@ class Explorer:
 
     def _publish(self) -> None:
         st = self._state
-        r = st.r if st.r is not None else np.zeros((0, 2))
+        extra: dict[str, Any] = {}
+        if self.three_d:
+            om, ep = np.asarray(st.omega, float), st.e_p
+            r = st.r if st.r is not None else np.zeros((0, 3))
+            omega, theta = float(np.linalg.norm(om)), float(math.acos(max(-1.0, min(1.0, float(ep[2])))))
+            x_p = tuple(float(c) for c in st.x_p)
+            extra = {"omega_vec": tuple(float(c) for c in om), "e_p": tuple(float(c) for c in ep)}
+        else:
+            r = st.r if st.r is not None else np.zeros((0, 2))
+            omega, theta, x_p = st.omega, st.theta, (float(st.x_p[0]), float(st.x_p[1]))
         with self._cond:
             self._seq += 1
-            self._frame = Frame(seq=self._seq, t=st.t, omega=st.omega, theta=st.theta,
-                                x_p=(float(st.x_p[0]), float(st.x_p[1])), r=r.copy(),
+            self._frame = Frame(seq=self._seq, t=st.t, omega=omega, theta=theta, x_p=x_p, r=r.copy(),
                                 paused=self._paused, message=self._message, rate=self._rate,
-                                n_samples=self._n_samples, metrics=self._metrics)
+                                n_samples=self._n_samples, metrics=self._metrics, **extra)
             self._cond.notify_all()
 
     # ---- measurements ----------------------------------------------------------------------------------
     def history(self) -> np.ndarray:
-        """The samples (t, Ω, y_p, z_p) since the last change, at most the last ``window``; shape (k, 4)."""
+        """The samples since the last change, at most the last ``window``: (t, Ω, y_p, z_p), shape (k, 4),
+        or in 3D (t, |Ω|, x_p, y_p, z_p, Ω_x, Ω_y, Ω_z, e_p_x, e_p_y, e_p_z), shape (k, 11)."""
         with self._cond:
             n = self._n_samples
             held = list(self._samples)
         first = n - len(held)
         rows = held[max(0, self._segment_start - first):]
-        a = np.array(rows, dtype=float).reshape(-1, 4)
+        a = np.array(rows, dtype=float).reshape(-1, len(_COLUMNS_3D) if self.three_d else 4)
         if a.size:
             a = a[a[:, 0] >= a[-1, 0] - self.window - 1e-9]
         return a
@@ -414,6 +509,8 @@ class Explorer:
         if len(h) < 20:
             out["reason"] = "too few samples yet"
             return out
+        if self.three_d:
+            return self._metrics_3d(h, out)
         t, om, y, z = h.T
         cls = classify(t, om, quincke_rate=p.quincke_rate, kappa=p.kappa)
         out["regime"], out["reason"] = cls.regime, cls.reason
@@ -433,9 +530,45 @@ class Explorer:
             out["omega_amplitude_running"] = 0.5 * float(om[k].max() - om[k].min())
         return out
 
+    def _metrics_3d(self, h: np.ndarray, out: dict[str, Any]) -> dict[str, Any]:
+        """:func:`~elastoquincke.analysis.three_d.classify_3d` of the recent 3D history."""
+        from ..analysis.three_d import classify_3d
+
+        p = self.params
+        c = classify_3d(h[:, 0], h[:, 5:8], h[:, 8:11], h[:, 2:5], quincke_rate=p.quincke_rate,
+                        kappa=p.kappa)
+        out.update(regime=c["regime"], reason=c["reason"], omega_amplitude=c["omega_amplitude"],
+                   omega_mean=c["omega_magnitude_mean"], omega_magnitude_mean=c["omega_magnitude_mean"],
+                   period=c["period"], swim_speed=c["swim_speed"], swim_velocity=c["swim_velocity"],
+                   out_of_plane=c["out_of_plane"])
+        if c["regime"] == "undecided":  # running estimates (documented as for the planar Ω)
+            k = h[:, 0] >= h[-1, 0] - 0.1 * (h[-1, 0] - h[0, 0])
+            out["omega_amplitude_running"] = 0.5 * float(np.ptp(h[k, 1]))
+        return out
+
     def frame_dict(self, frame: Frame, trace: list[tuple[float, float]]) -> dict[str, Any]:
-        """A frame as the JSON object sent to the page (numbers rounded for size)."""
+        """A frame as the JSON object sent to the page (numbers rounded for size). A 3D frame has
+        ``x`` too (r(s) − x_p has three components), ``x_p`` with three, ``omega`` = |Ω|,
+        ``omega_vec`` = Ω, ``e_p``, ``theta`` = the tilt of e_p from E, and the trace is |Ω|(t).
+        ``mode`` = {``motion``, ``eps_P_out``, ``scheme``} in both."""
         r = frame.r
+        mode = {"motion": self.params.motion, "eps_P_out": self.numerics.eps_P_out,
+                "scheme": self.numerics.scheme}
+        if r.ndim == 2 and r.shape[1] == 3:
+            xp = frame.x_p
+            return {
+                "seq": frame.seq, "t": frame.t, "omega": frame.omega, "theta": frame.theta,
+                "x_p": list(xp), "alpha": self.params.alpha,
+                "x": np.round(r[:, 0] - xp[0], 5).tolist(),
+                "y": np.round(r[:, 1] - xp[1], 5).tolist(),
+                "z": np.round(r[:, 2] - xp[2], 5).tolist(),
+                "omega_vec": list(frame.omega_vec or ()), "e_p": list(frame.e_p or ()),
+                "trace": [[round(a, 4), round(b, 6)] for a, b in trace],
+                "paused": frame.paused, "message": frame.message, "rate": frame.rate,
+                "max_rate": self._max_rate, "speed": self.speed,
+                "params": {k: getattr(self.params, k) for k in STEERABLE}, "mode": mode,
+                "metrics": frame.metrics,
+            }
         return {
             "seq": frame.seq,
             "t": frame.t,
@@ -452,5 +585,6 @@ class Explorer:
             "max_rate": self._max_rate,
             "speed": self.speed,
             "params": {k: getattr(self.params, k) for k in STEERABLE},
+            "mode": mode,
             "metrics": frame.metrics,
         }

@@ -3,7 +3,9 @@
 Both describe a run from t = 0 with the current parameters (not a continuation of the explorer's
 state, which may have been steered through other parameters on the way). The TOML has the
 ``[params]`` and ``[numerics]`` tables that :func:`elastoquincke.params.load_toml` reads; values are
-written with Python's shortest round-trip form, so reading them back gives the same floats.
+written with Python's shortest round-trip form, so reading them back gives the same floats. Fields are
+written when they differ from their defaults, so a 3D run exports ``motion = "3d"``, its scheme and
+``eps_P_out`` (``--motion 3d --scheme paper --eps-P-out …`` on the command line).
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ def _toml_value(value: Any) -> str:
         return "true" if value else "false"
     if isinstance(value, (int, float)):
         return repr(value)
+    if isinstance(value, (list, tuple)):  # Params.clamps: an array of (clamp_angle, clamp_tangent_angle)
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
     return '"' + str(value).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
@@ -67,6 +71,8 @@ def to_toml(params: Params, numerics: Numerics) -> str:
 def _flag(name: str, value: Any) -> list[str]:
     if name == "filament":
         return [] if value else ["--no-filament"]
+    if name == "clamps":  # run --clamps "b1,c1;b2,c2"
+        return ["--clamps", ";".join(",".join(repr(x) for x in pair) for pair in value)]
     flag = _FLAGS.get(name, "--" + name.replace("_", "-"))
     return [flag, repr(value) if isinstance(value, float) else str(value)]
 

@@ -6,13 +6,15 @@ Endpoints (all on ``127.0.0.1`` by default; nothing here is meant to face a netw
     The page (``index.html`` of this package: one static HTML + JavaScript file).
 ``GET /events``
     Server-sent events (``text/event-stream``): one ``data:`` line of JSON per frame, at most ``fps``
-    per second — the filament r(s) − x_p, θ, Ω, the new (t, Ω) samples of the trace, the measurements
+    per second — the filament r(s) − x_p (in 3D with its x component too, and e_p, Ω as 3-vectors), θ,
+    Ω, the new (t, Ω) samples of the trace (3D: |Ω|), the mode (motion, eps_P_out, scheme), the measurements
     (:meth:`.engine.Explorer.metrics`), the measured simulated-time rate, pause state and message.
 ``GET /state``
     One JSON object: parameters, numerics, speed, t, measurements (:meth:`.engine.Explorer.snapshot`).
 ``POST /control``
     A JSON object ``{"action": "set", "values": {"mu": "2000", ...}}`` (values as numbers or text;
-    ``E``, ``mu``, ``alpha``, ``n``, ``dt``, ``speed``), or ``{"action": "pause" | "resume" | "toggle" |
+    ``E``, ``mu``, ``alpha``, ``n``, ``dt``, ``speed``, ``motion`` (``"planar"`` or ``"3d"``),
+    ``eps_P_out``; the last four restart the run), or ``{"action": "pause" | "resume" | "toggle" |
     "reset" | "perturb"}``. Answers ``{"ok": true, ...}``, or status 400 with ``{"ok": false,
     "error": "<the ParameterError text>"}`` — invalid input changes nothing and the server keeps running.
 ``GET /export``

@@ -49,7 +49,10 @@ _FULL = {
     "single": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.05, shape_every=0.25, scheme="paper"),
     "sweep": dict(n=201, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0, scheme="paper"),
     "sweep8": dict(n=201, dt=5e-3, t_end=3000.0, save_every=0.1, shape_every=10.0, scheme="paper"),
-    "growth": dict(n=201, dt=5e-3, t_end=1000.0, save_every=0.05, shape_every=10.0, scheme="paper"),
+    # growth runs end once σ_r of the linear phase is known (stop="growth", analysis.stopping), at
+    # t_end at the latest: near μ̄_cri1 a run is neither decayed nor periodic within t_end
+    "growth": dict(n=201, dt=5e-3, t_end=1000.0, save_every=0.05, shape_every=10.0, scheme="paper",
+                   stop="growth"),
     "minimal": dict(t_end=8000.0, save_every=0.125),
 }
 _FAST = {
@@ -60,7 +63,7 @@ _FAST = {
     # Fig. 8 reaches Ē = 1.8: at N = 21 even the spinning runs there collapse; N = 31 resolves the
     # fields of figures/fig8.py's FAST_FIELDS (the larger Ē of each μ̄ blow up at N = 31 as well)
     "sweep8": dict(n=31, dt=1e-2, t_end=600.0, save_every=0.05, shape_every=10.0, stop="decided"),
-    "growth": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25),
+    "growth": dict(n=21, dt=5e-3, t_end=4.0, save_every=0.05, shape_every=0.25, stop="growth"),
     "minimal": dict(t_end=80.0, save_every=0.125),
 }
 

@@ -81,6 +81,7 @@ def make(out_dir, ctx) -> FigureOutput:
                 if E == 1.5
                 else (8000, 10000, 12000, 14000, 16000, 20000),
             )
+        # ctx.numerics("growth") stops each run once its σ_r is known (stop="growth", analysis.stopping)
         pts = [Point.from_values({"E": E, "mu": m, "alpha": ALPHA, **ctx.numerics("growth")}) for m in mus]
         got = ctx.rows(pts, desc=f"fig13 E={E:g}")
         rows = [got[p.key] for p in pts]

@@ -95,7 +95,7 @@ def make(out_dir, ctx) -> FigureOutput:
                 per_round=per_round,
                 mu_tol=0.002 * (guess if math.isfinite(guess) else 1000.0),
                 progress=ctx.progress,
-                stop="decided",  # σ_r of the linear phase only: each run ends once its regime is decided
+                stop="growth",  # σ_r of the linear phase only: each run ends once σ_r is known
             )
             sims.append(th.value)
             if not th.bracket:

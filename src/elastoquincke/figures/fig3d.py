@@ -93,9 +93,15 @@ _ROW = {E: i for i, E in enumerate(FIELDS)}  # rows of panel (a)
 
 
 def _numerics(fast: bool, kind: str) -> dict:
+    """Numerics of the runs. The sweep's runs stop when decided (``stop="decided"``: panels (a) and (c)
+    need the end state's regime and swimming speed, not the series; the 3D rule waits until the
+    out-of-plane motion is settled, :func:`~elastoquincke.analysis.three_d.classify_3d`); the
+    transient run of panels (d), (e) runs to its ``t_end``."""
     if kind == "sweep":
-        return (dict(n=21, dt=5e-3, t_end=40.0, save_every=0.1, shape_every=10.0, scheme="paper") if fast
-                else dict(n=31, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0, scheme="paper"))
+        return (dict(n=21, dt=5e-3, t_end=40.0, save_every=0.1, shape_every=10.0, scheme="paper",
+                     stop="decided") if fast
+                else dict(n=31, dt=5e-3, t_end=2000.0, save_every=0.1, shape_every=10.0, scheme="paper",
+                          stop="decided"))
     return (dict(n=21, dt=5e-3, t_end=30.0, save_every=0.05, shape_every=1.0, scheme="paper") if fast
             else dict(n=31, dt=5e-3, t_end=400.0, save_every=0.05, shape_every=1.0, scheme="paper"))
 
@@ -334,7 +340,11 @@ def make(out_dir, ctx) -> FigureOutput:
     log_x(ax)
     ax.set_xlabel(r"$\bar\mu$")
     ax.set_ylabel(r"swimming speed $\mathcal{U}$")
-    ax.set_title(r"axial spinning does not swim ($\mathcal{U}$ = 0 to round-off)", fontsize=9)
+    u_ax = [float(r.get("swim_speed", math.nan)) for r in out3.values() if _regime(r) == "axial-spinning"]
+    u_ax = [u for u in u_ax if math.isfinite(u)]
+    bound = f"≤ {max(u_ax):.1g} " if u_ax else ""
+    ax.set_title(r"axial spinning does not swim ($\mathcal{U}$ → 0; " + bound
+                 + "at the decision, the decaying approach)", fontsize=9)
     ax.legend(fontsize=6.5, loc="best")
     u15 = [float(out3[1.5, m].get("swim_speed", math.nan)) for m in _mus(1.5, fast)
            if _regime(out3[1.5, m]) == "axial-spinning"]
@@ -412,7 +422,7 @@ def make(out_dir, ctx) -> FigureOutput:
             for E in FIELDS}
     numbers.append(Number("3D", "end state of 3D runs past the planar onset (Ē = 1.2, 1.5, 1.7)",
                           "— (open question, §6)", "; ".join(f"{E:g}: {', '.join(past[E])}" for E in FIELDS),
-                          f"N={n}, t={nm['t_end']:g}, generic start (method a)"))
+                          f"N={n}, t ≤ {nm['t_end']:g} (stop when decided), generic start (method a)"))
     for E in FIELDS:
         numbers.append(Number("3D", f"μ̄_cri1 at Ē={E:g}, 3D step map (double Hopf)", "—",
                               fmt(hopf[E], ".5g"), f"planar LSA {_mu_c(E):.5g}; N={n}"))
@@ -423,10 +433,16 @@ def make(out_dir, ctx) -> FigureOutput:
                               f"κ√(Ē²−1) = {a15[-1]['lone_sphere']:.6g}; σ_r = {a15[-1]['sigma'][0]:.3g}"))
     if u15:
         numbers.append(Number("3D", "swimming speed of the selected state (Ē=1.5)", "planar 𝒰_opt ≈ 6×10⁻³",
-                              fmt(max(u15), ".2g"), "axial spinning: no swimming"))
+                              fmt(max(u15), ".2g"), "axial spinning: no swimming (what is left is the "
+                              "decaying approach when the run stops when decided)"))
+    stops = [float(r.get("t_stopped", math.nan)) for r in out3.values()]
+    stops = [x for x in stops if math.isfinite(x)]
+    notes.append(f"runs stop when decided (stop='decided', t_end = {nm['t_end']:g}): {len(stops)} of "
+                 f"{len(out3)} 3D runs stopped"
+                 + (f", at t = {min(stops):.4g} … {max(stops):.4g}" if stops else ""))
     if fast:
-        notes.append("fast version: runs of t = 40 at N = 21 end before they are decided; the full version "
-                     "runs to t = 2000 at N = 31")
+        notes.append("fast version: most runs of t = 40 at N = 21 end before they are decided; the full "
+                     "version runs up to t = 2000 at N = 31")
     notes.append("Floquet exponents and whirling range: stability/three_d.py at N = 31 "
                  "(docs/three_d.md, 'Stability in 3D'); the other stability results are computed here")
     path = finish(fig, out_dir, FIGURE_ID, fast=fast, notes=notes)

@@ -73,11 +73,66 @@ def _rows_for_field(ctx, E: float, extra_mus=()):  # noqa: N803
     return [uniq[m] for m in sorted(uniq)], res
 
 
+#: Values of ``make(..., hydrodynamics=...)`` (``figure 7 --hydrodynamics``)
+HYDRODYNAMICS = ("local", "rpy")
+#: With interactions every run uses the interacting stepper, which exists for the paper's scheme only
+#: (:mod:`elastoquincke.numerics.hydro_stepper`); its Δt is then at most the paper's 5e-3
+#: (β_p·Δt ≤ 0.5, the scheme's stability limit)
+INTERACTING_MAX_DT = 5e-3
+
+
+class _Interacting:
+    """A figure context whose runs carry ``hydrodynamics`` (the paper scheme, Δt ≤ 5e-3) and whose
+    sweep folders are separate (``<mode>-<hydrodynamics>``); points are keyed by every parameter,
+    so no run is ever shared with the local model's."""
+
+    def __init__(self, ctx, hydrodynamics: str):
+        self._ctx = ctx
+        self.hydrodynamics = hydrodynamics
+        self.mode = f"{ctx.mode}-{hydrodynamics}"
+
+    def __getattr__(self, name):
+        return getattr(self._ctx, name)
+
+    def numerics(self, kind: str) -> dict:
+        d = dict(self._ctx.numerics(kind))
+        d.update(hydrodynamics=self.hydrodynamics, scheme="paper",
+                 dt=min(float(d.get("dt") or INTERACTING_MAX_DT), INTERACTING_MAX_DT))
+        return d
+
+    def single(self, mu: float, E: float = 1.5, alpha: float = ALPHA, **extra):  # noqa: N803
+        num = self.numerics("single")
+        model = {k: num[k] for k in ("hydrodynamics", "scheme", "dt")}
+        return self._ctx.single(mu, E=E, alpha=alpha, **model, **extra)
+
+
+def make(out_dir, *, hydrodynamics: str = "local", **kw) -> FigureOutput:
+    """Regenerate Fig. 7 into ``out_dir/fig7.png``; with ``hydrodynamics="rpy"`` every run has the
+    hydrodynamic interactions (paper scheme, Δt ≤ 5e-3, :class:`_Interacting`) and the figure is
+    ``out_dir/fig7-rpy.png``. ``kw``: those of :func:`.cache.timed` (fast, cache_dir, runner, …)."""
+    if hydrodynamics not in HYDRODYNAMICS:
+        from ..errors import ParameterError
+
+        raise ParameterError(f"hydrodynamics (Fig. 7) must be one of {', '.join(HYDRODYNAMICS)}, "
+                             f"got {hydrodynamics!r}")
+    if hydrodynamics == "local":
+        return _make_local(out_dir, **kw)
+    return _timed(lambda out, ctx: _draw(out, _Interacting(ctx, hydrodynamics)))(out_dir, **kw)
+
+
 @_timed
-def make(out_dir, ctx) -> FigureOutput:
-    """Regenerate Fig. 7 into ``out_dir/fig7.png``."""
+def _make_local(out_dir, ctx) -> FigureOutput:
+    return _draw(out_dir, ctx)
+
+
+def _draw(out_dir, ctx) -> FigureOutput:
     fig, axes = new_figure(1, 3, size=(14.0, 4.6))
     numbers, notes = [], []
+    hydro = getattr(ctx, "hydrodynamics", "local")
+    label = 7 if hydro == "local" else f"7-{hydro}"
+    if hydro != "local":
+        notes.append(f"with hydrodynamic interactions (hydrodynamics={hydro!r}): the paper scheme, "
+                     f"dt <= {INTERACTING_MAX_DT:g}")
     # (a) trajectory and the displacement over whole periods
     ax = axes[0, 0]
     panel_label(ax, "a")
@@ -174,5 +229,5 @@ def make(out_dir, ctx) -> FigureOutput:
             "fields: " + ", ".join(f"{e:g}" for e in fields),
         )
     )
-    path = finish(fig, out_dir, 7, fast=ctx.fast, notes=notes)
-    return FigureOutput(7, path, numbers, notes)
+    path = finish(fig, out_dir, label, fast=ctx.fast, notes=notes)
+    return FigureOutput(label, path, numbers, notes)

@@ -91,9 +91,10 @@ def plot_run_3d(ds: xr.Dataset, path: str | Path, *, title: str | None = None) -
         cmap = plt.get_cmap("viridis")
         shapes = np.asarray(ds["r"].values[idx], dtype=float)
         for k, i in enumerate(idx):
-            r = shapes[k]
             col = cmap(k / max(1, len(idx) - 1))
-            a3.plot(r[:, 0], r[:, 1], r[:, 2], color=col, lw=1.5, label=f"t={ts[i]:.4g}")
+            # several filaments (model "multi3d", r(t_shape, filament, s, component)): each in the colour
+            for f, r in enumerate(shapes[k] if shapes.ndim == 4 else shapes[k][None]):
+                a3.plot(r[:, 0], r[:, 1], r[:, 2], color=col, lw=1.5, label=None if f else f"t={ts[i]:.4g}")
             j = int(np.argmin(np.abs(t - ts[i])))
             a3.scatter(*xp[j], color=col, s=10)
         _equal_3d(a3, shapes.reshape(-1, 3), pad=alpha)
@@ -128,19 +129,21 @@ def animate_run_3d(ds: xr.Dataset, path: str | Path, *, fps: int = 15, max_frame
     ax.set_xlabel("x")
     ax.set_ylabel("y")
     ax.set_zlabel("z")
-    (line,) = ax.plot([], [], [], lw=2, color="C0")
+    if r_all.ndim == 3:  # one filament; several (model "multi3d") have a filament axis
+        r_all = r_all[:, None]
+    lines = [ax.plot([], [], [], lw=2, color="C0")[0] for _ in range(r_all.shape[1])]
     (centre,) = ax.plot([], [], [], "o", color="C3", ms=max(3.0, 40 * alpha))
     (trail,) = ax.plot([], [], [], lw=0.5, color="k", alpha=0.5)
     txt = ax.text2D(0.02, 0.95, "", transform=ax.transAxes)
 
     def draw(i):
-        r = r_all[i]
-        line.set_data_3d(r[:, 0], r[:, 1], r[:, 2])
+        for line, r in zip(lines, r_all[i]):
+            line.set_data_3d(r[:, 0], r[:, 1], r[:, 2])
         j = int(np.argmin(np.abs(t - ts[i])))
         centre.set_data_3d([xp[j, 0]], [xp[j, 1]], [xp[j, 2]])
         trail.set_data_3d(xp[: j + 1, 0], xp[: j + 1, 1], xp[: j + 1, 2])
         txt.set_text(f"t = {ts[i]:.4g}")
-        return line, centre, trail, txt
+        return (*lines, centre, trail, txt)
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps), progress_callback=progress)

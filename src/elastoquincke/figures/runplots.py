@@ -28,7 +28,7 @@ def last_period_window(ds: xr.Dataset) -> tuple[float, float]:
 def _is_3d(ds: xr.Dataset) -> bool:
     """A run of the three-dimensional model (models ``full3d``, ``particle3d``)."""
     model = ds.attrs.get("model", "full")
-    return (model.decode() if isinstance(model, bytes) else str(model)) in ("full3d", "particle3d")
+    return (model.decode() if isinstance(model, bytes) else str(model)) in ("full3d", "particle3d", "multi3d")
 
 
 def _particle_circle(ax, centre, alpha, **kw):

@@ -95,8 +95,9 @@ class MinimalNumerics:
         if self.max_step is not None:
             set_("max_step", _number("max_step", self.max_step, "largest time step"))
             _check("max_step", self.max_step, "largest time step", gt=0)
-        if self.stop not in STOP_RULES:
-            raise ParameterError(f"stop (when the run ends) must be one of {', '.join(STOP_RULES)}, "
+        rules = tuple(r for r in STOP_RULES if r != "growth")  # "growth": the full planar model only
+        if self.stop not in rules:
+            raise ParameterError(f"stop (when the run ends) must be one of {', '.join(rules)}, "
                                  f"got {self.stop!r}")
         if self.n_samples > MAX_SAMPLES:
             raise ParameterError(

@@ -2,7 +2,9 @@
 
 :func:`bdf_system` writes the coupled linear system of one step — filament position *and* line
 tension unknown together — straight into row-band storage (or, with ``mode = 0``, only records its
-sparsity pattern); :func:`bdf_step` assembles and solves it with :func:`.banded.band_solve`.
+sparsity pattern: the entries it writes, which leave out the stencils' zero weights, so that the
+band extents are those of the real fill); :func:`bdf_step` assembles and solves it with
+:func:`.banded.band_solve`.
 
 Unknowns (3N + 5): [U_y, U_z, Ω, P_Q, P_3, y_0, z_0, T_0, y_1, z_1, T_1, …] — the tension of node j
 next to its position so that the band stays narrow (7 below / 7 above in the interior).
@@ -28,7 +30,6 @@ import math
 import numpy as np
 
 from ._jit import COMPILED, njit
-from ._paper_kernels import _stencil
 from .banded import band_solve
 
 __all__ = ["COMPILED", "bdf_system", "bdf_step", "bdf_advance", "CO"]
@@ -44,12 +45,29 @@ CO = ("h", "mu", "c", "beta_p", "kappa", "eta", "E", "alpha", "drag", "sb", "a0"
 
 
 @njit
+def _stencil(f, SS, SW, d, j):  # pragma: no cover - compiled
+    """Derivative of order d+1 of the (N, 2) array f at node j, as (y, z) (stencil width d+3).
+
+    The same sums as :func:`._paper_kernels._stencil`, with the node index unsigned: no
+    negative-index correction (numba's wraparound) in the inner loop."""
+    s = SS[d, j]
+    ay = 0.0
+    az = 0.0
+    for k in range(d + 3):
+        w = SW[d, j, k]
+        i = np.uint64(s + k)
+        ay += w * f[i, 0]
+        az += w * f[i, 1]
+    return ay, az
+
+
+@njit
 def _put(F, S, kl, rows, cols, q, mode, row, col, val):  # pragma: no cover - compiled
     if mode == 0:
         rows[q] = row
         cols[q] = col
     else:
-        F[row * S + kl + col] += val
+        F[np.uint64(row * S + kl + col)] += val
     return q + 1
 
 
@@ -59,7 +77,7 @@ def _put_r(F, S, kl, rows, cols, q, mode, row, SS, SW, d, j, cy, cz):  # pragma:
     s = SS[d, j]
     for k in range(d + 3):
         w = SW[d, j, k]
-        if w != 0.0 or mode == 0:
+        if w != 0.0:
             q = _put(F, S, kl, rows, cols, q, mode, row, OY + 3 * (s + k), cy * w)
             q = _put(F, S, kl, rows, cols, q, mode, row, OZ + 3 * (s + k), cz * w)
     return q
@@ -178,7 +196,7 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         sT = SS[1, j]
         for k in range(4):
             w = SW[1, j, k]
-            if w != 0.0 or mode == 0:
+            if w != 0.0:
                 dg = -c * (ssy * ssy + ssz * ssz) if sT + k == j else 0.0
                 q = _put(F, S, kl, rows, cols, q, mode, row, OT + 3 * (sT + k), (2.0 * c * w + dg) * st)
         pb = -2.0 * mu * beta
@@ -190,14 +208,12 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         rhs = (-2.0 * c * Tk * (ssy * ssy + ssz * ssz) + 7.0 * c * (ssy * s4y + ssz * s4z)
                + 6.0 * c * (s3y * s3y + s3z * s3z) - mu * beta * (1.0 + ty * ty + tz * tz))
         b[row] = rhs * st
-    # ---- eq. fila_pos at nodes 2..N-3, times h^4/|c| ---------------------------------------------
-    # μ̄ a0 r + 2c t* D1T + 2c T_s^k D1 r + c r_ss* T + c T^k D2 r − c (I + t* t*) D4 r
-    #     = μ̄ a0 r̃ + 2c T_s^k t* + c T^k r_ss*
-    for j in range(2, n - 2):
+        # ---- eq. fila_pos at nodes 2..N-3, times h^4/|c| (same loop: r*'s stencils at j shared) ----
+        # μ̄ a0 r + 2c t* D1T + 2c T_s^k D1 r + c r_ss* T + c T^k D2 r − c (I + t* t*) D4 r
+        #     = μ̄ a0 r̃ + 2c T_s^k t* + c T^k r_ss*
+        if j < 2 or j > n - 3:
+            continue
         row = OY + 3 * j
-        ty, tz = _stencil(r_ext, SS, SW, 0, j)
-        ssy, ssz = _stencil(r_ext, SS, SW, 1, j)
-        Tk = T_old[j]
         Tsk = SW[0, j, 0] * T_old[j - 1] + SW[0, j, 2] * T_old[j + 1]
         pyy = 1.0 + ty * ty
         pyz = ty * tz
@@ -206,7 +222,7 @@ def bdf_system(r_ext, r_hist, T_old, th_ext, th_hist, PQ_hist, P3_hist, xp_hist,
         s4 = SS[3, j]
         for k in range(6):
             w = SW[3, j, k]
-            if w != 0.0 or mode == 0:
+            if w != 0.0:
                 cy = OY + 3 * (s4 + k)
                 q = _put(F, S, kl, rows, cols, q, mode, row, cy, -c * w * pyy * sc)
                 q = _put(F, S, kl, rows, cols, q, mode, row, cy + 1, -c * w * pyz * sc)

@@ -40,25 +40,31 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
     n = b.shape[0]
     S = M.shape[1] - 1  # A[i, c] is F[i * S + kl + c] in the flat view F
     F = M.reshape(M.size)
+    wide = S - kl >= 11  # kl + ku >= 11: 11 entries right of a diagonal lie in its row's storage
     swaps = 0
+    # The eliminations go through views that start at a row's diagonal entry (rk = F[dk : dk + w + 1],
+    # rk[0] = A[k, k]): indices into them are small non-negative constants, which need no
+    # negative-index correction (numba's wraparound), ~20 % faster than indexing F itself.
     for k in range(n):
         lk = lastrow[k]
-        dk = k * S + kl
-        akk = abs(F[dk + k])
+        nb = lk - k  # rows below k that may be non-zero in column k
+        dk = k * S + kl + k  # A[k, k]; A[k + t, k] is F[dk + t S]
+        akk = abs(F[dk])
         amax = akk
         for i in range(k + 1, lk + 1):
-            amax = max(amax, abs(F[i * S + kl + k]))
+            amax = max(amax, abs(F[np.uint64(i * S + kl + k)]))
         if akk < tau * amax:  # swap in the first row of largest |a_ik|
             p = k
             for i in range(k + 1, lk + 1):
-                if abs(F[i * S + kl + k]) == amax:
+                if abs(F[np.uint64(i * S + kl + k)]) == amax:
                     p = i
                     break
             dp = p * S + kl
             e = max(ext[k], ext[p])
+            d0 = k * S + kl
             for c in range(k, e + 1):
-                tmp = F[dk + c]
-                F[dk + c] = F[dp + c]
+                tmp = F[d0 + c]
+                F[d0 + c] = F[dp + c]
                 F[dp + c] = tmp
             tmp = b[k]
             b[k] = b[p]
@@ -67,63 +73,101 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
             ext[p] = ext[k]
             ext[k] = ep
             swaps += 1
-        inv = 1.0 / F[dk + k]
-        F[dk + k] = inv
         e = ext[k]
+        w = e - k
         bk = b[k]
-        if e - k <= 5 and k + 5 < n:
+        if w <= 5 and k + 5 < n:
             # the common case (interior of a pentadiagonal-like band): unrolled, branch-free
-            q = dk + k
-            u1 = F[q + 1]
-            u2 = F[q + 2]
-            u3 = F[q + 3]
-            u4 = F[q + 4]
-            u5 = F[q + 5]  # entries right of ext[k] are zero
-            for i in range(k + 1, lk + 1):
-                di = i * S + kl + k
-                m = F[di] * inv
-                F[di] = 0.0
-                F[di + 1] -= m * u1
-                F[di + 2] -= m * u2
-                F[di + 3] -= m * u3
-                F[di + 4] -= m * u4
-                F[di + 5] -= m * u5
-                b[i] -= m * bk
-                ext[i] = max(ext[i], e)
-        elif e - k <= 8 and k + 8 < n:
+            rk = F[dk : dk + 6]
+            inv = 1.0 / rk[0]
+            rk[0] = inv
+            u1 = rk[1]
+            u2 = rk[2]
+            u3 = rk[3]
+            u4 = rk[4]
+            u5 = rk[5]  # entries right of ext[k] are zero
+            for t in range(1, nb + 1):
+                ri = F[dk + t * S : dk + t * S + 6]
+                m = ri[0] * inv
+                ri[0] = 0.0
+                ri[1] -= m * u1
+                ri[2] -= m * u2
+                ri[3] -= m * u3
+                ri[4] -= m * u4
+                ri[5] -= m * u5
+                b[k + t] -= m * bk
+                ext[k + t] = max(ext[k + t], e)
+        elif w <= 8 and k + 8 < n:
             # wider bands (3 unknowns per node): the same with 8 entries
-            q = dk + k
-            u1 = F[q + 1]
-            u2 = F[q + 2]
-            u3 = F[q + 3]
-            u4 = F[q + 4]
-            u5 = F[q + 5]
-            u6 = F[q + 6]
-            u7 = F[q + 7]
-            u8 = F[q + 8]
-            for i in range(k + 1, lk + 1):
-                di = i * S + kl + k
-                m = F[di] * inv
-                F[di] = 0.0
-                F[di + 1] -= m * u1
-                F[di + 2] -= m * u2
-                F[di + 3] -= m * u3
-                F[di + 4] -= m * u4
-                F[di + 5] -= m * u5
-                F[di + 6] -= m * u6
-                F[di + 7] -= m * u7
-                F[di + 8] -= m * u8
-                b[i] -= m * bk
-                ext[i] = max(ext[i], e)
+            rk = F[dk : dk + 9]
+            inv = 1.0 / rk[0]
+            rk[0] = inv
+            u1 = rk[1]
+            u2 = rk[2]
+            u3 = rk[3]
+            u4 = rk[4]
+            u5 = rk[5]
+            u6 = rk[6]
+            u7 = rk[7]
+            u8 = rk[8]
+            for t in range(1, nb + 1):
+                ri = F[dk + t * S : dk + t * S + 9]
+                m = ri[0] * inv
+                ri[0] = 0.0
+                ri[1] -= m * u1
+                ri[2] -= m * u2
+                ri[3] -= m * u3
+                ri[4] -= m * u4
+                ri[5] -= m * u5
+                ri[6] -= m * u6
+                ri[7] -= m * u7
+                ri[8] -= m * u8
+                b[k + t] -= m * bk
+                ext[k + t] = max(ext[k + t], e)
+        elif w <= 11 and k + 11 < n and wide:
+            rk = F[dk : dk + 12]
+            inv = 1.0 / rk[0]
+            rk[0] = inv
+            u1 = rk[1]
+            u2 = rk[2]
+            u3 = rk[3]
+            u4 = rk[4]
+            u5 = rk[5]
+            u6 = rk[6]
+            u7 = rk[7]
+            u8 = rk[8]
+            u9 = rk[9]
+            u10 = rk[10]
+            u11 = rk[11]
+            for t in range(1, nb + 1):
+                ri = F[dk + t * S : dk + t * S + 12]
+                m = ri[0] * inv
+                ri[0] = 0.0
+                ri[1] -= m * u1
+                ri[2] -= m * u2
+                ri[3] -= m * u3
+                ri[4] -= m * u4
+                ri[5] -= m * u5
+                ri[6] -= m * u6
+                ri[7] -= m * u7
+                ri[8] -= m * u8
+                ri[9] -= m * u9
+                ri[10] -= m * u10
+                ri[11] -= m * u11
+                b[k + t] -= m * bk
+                ext[k + t] = max(ext[k + t], e)
         else:
-            for i in range(k + 1, lk + 1):
-                di = i * S + kl
-                m = F[di + k] * inv
-                F[di + k] = 0.0
-                for c in range(k + 1, e + 1):
-                    F[di + c] -= m * F[dk + c]
-                b[i] -= m * bk
-                ext[i] = max(ext[i], e)
+            rk = F[dk : dk + w + 1]
+            inv = 1.0 / rk[0]
+            rk[0] = inv
+            for t in range(1, nb + 1):
+                ri = F[dk + t * S : dk + t * S + w + 1]
+                m = ri[0] * inv
+                ri[0] = 0.0
+                for c in range(1, w + 1):
+                    ri[c] -= m * rk[c]
+                b[k + t] -= m * bk
+                ext[k + t] = max(ext[k + t], e)
     for k in range(n - 1, -1, -1):
         dk = k * S + kl
         e = ext[k]
@@ -134,7 +178,7 @@ def band_solve(M, b, kl, ext, lastrow, tau, x):  # pragma: no cover - compiled
         else:
             acc = b[k]
             for c in range(k + 1, e + 1):
-                acc -= F[dk + c] * x[c]
+                acc -= F[np.uint64(dk + c)] * x[np.uint64(c)]
         x[k] = acc * F[dk + k]
     return swaps
 

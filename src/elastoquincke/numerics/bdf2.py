@@ -26,10 +26,11 @@ where it is still ~6 % off the converged growth rate. This scheme removes both l
 
 For Δt → 0 at fixed N both schemes converge to the same semi-discrete solution (the Richardson
 limits of their growth rates at Ē = 1.5, μ̄ = 635, N = 201 agree to 2e-6), this one with error O(Δt²)
-(``tests/test_bdf2.py`` fits the order). Cost per step at N = 201 is ~3× the compiled paper step (a
-wider band: 3 unknowns per node, and partial pivoting pairs each T_j with the tension equation of
-node j+1, about one row swap per node); but Δt can be 8× larger for 1 % on the growth rate, and the
-error falls 4× per halving — ``benchmarks/work_precision.py``. The state carries what BDF2 needs of
+(``tests/test_bdf2.py`` fits the order). Cost per step at N = 201 is ~2× the compiled paper step
+(~39 µs against ~19 µs, ``benchmarks/step_cost.py``: a wider band, 3 unknowns per node, 5–7 below and
+6–8 above the diagonal in the interior; threshold pivoting swaps about a dozen rows per solve); but Δt
+can be 8× larger for 1 % on the growth rate, and the error falls 4× per halving —
+``benchmarks/work_precision.py``. The state carries what BDF2 needs of
 step k−1 in :attr:`State.history`, so checkpoint and resume are exact.
 """
 
@@ -136,14 +137,12 @@ class BDF2Stepper:
                 float(hist[2 * n + 3]))
 
     def step(self, st: State) -> State:
-        """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2."""
-        order, r_prev, xp_prev, pq_prev, p3_prev = self._previous(st)
-        out = self._k.bdf_step(
-            st.r, r_prev, st.tension, st.theta, st.theta_prev, st.P_Q, st.P_3, pq_prev, p3_prev,
-            st.x_p, xp_prev, order, self._co, self._SS, self._SW, self._kl, self._ext0, self._lastrow,
-            self._M, self._ext, self._b, self._rows, self._cols, self._work,
-        )
-        return self._state(out, st.step + 1, st.theta)
+        """Advance one time step: backward Euler when ``st.history`` is None (the start), else BDF2.
+
+        One step of the compiled :meth:`advance` (the same numbers as the kernel's ``bdf_step``): a run
+        then loads one stepping kernel from numba's cache instead of two.
+        """
+        return self.advance(st, 1)[0]
 
     def advance(self, st: State, n_steps: int) -> tuple[State, int]:
         """Up to ``n_steps`` steps in one compiled call (no Python objects per step).

@@ -30,8 +30,12 @@ unknowns [U, Ω, P_Q, P_3, r^{k+1}] with the tension T^{k+1} known, exactly as t
 the whole interaction enters the one coupled backward-Euler solve of step 2 of
 :class:`~.paper_numpy.PaperStepper`: nothing of it is explicit. (The linear model problem of
 :func:`~elastoquincke.physics.hydro.bending_amplification` shows why: the nonlocal remainder treated
-explicitly is unstable at the paper's Δt.) The matrix is dense ((2N+5)², O(N²) to assemble) and is
-solved by LU, O(N³); up to N = 401 the assembly costs more than the solve (``docs/hydrodynamics.md``,
+explicitly is unstable at the paper's Δt.) The matrix is dense ((2N+5)²) and is solved by LAPACK's LU
+in place, O(N³). Its assembly is O(N²) without forming 𝓜: the filament's self-interaction is one
+compiled pass over the node pairs (:mod:`._hydro_step_kernels`, each symmetric RPY block evaluated
+once and applied to the few nonzeros of the banded force density f), the coupling needs only the
+sphere's O(N) rows of 𝓜 (by symmetry its columns too), and the sphere's loads F_p, T_p touch only the
+unknowns of the sphere and the base nodes. From N ≈ 201 on the LU dominates (``docs/hydrodynamics.md``,
 ``benchmarks/step_cost_hydro.py``).
 
 Inextensibility (an approximation, said plainly)
@@ -55,7 +59,14 @@ import scipy.sparse as sp
 from scipy.linalg import lu_factor, lu_solve
 
 from ..params import Numerics, ParameterError, Params
-from ..physics.hydro import FILAMENT_MODELS, filament_blob_radius, grand_mobility, viscosity
+from ..physics.hydro import (
+    FILAMENT_MODELS,
+    filament_blob_radius,
+    grand_mobility,
+    rpy_rotation_translation,
+    rpy_translation,
+    viscosity,
+)
 from .paper_numpy import PaperStepper
 from .state import N_PARTICLE, State
 
@@ -100,9 +111,9 @@ class HydroPaperStepper(PaperStepper):
         super()._setup()
         g, p = self.grid, self.params
         n = g.n
-        self._d1m, self._d2m, self._d4m = (d.matrix().toarray() for d in (g.d1, g.d2, g.d4))
         self._weights = trapezoid_weights(n)
-        self._radii = np.concatenate([[p.alpha], np.full(n, filament_blob_radius(p.eps))])
+        self._af = filament_blob_radius(p.eps)
+        self._radii = np.concatenate([[p.alpha], np.full(n, self._af)])
         self._visc = viscosity(p.mu)
         b = np.arange(1, n + 1)  # filament blob b = node + 1; blob 0 is the sphere
         self._ft = np.stack([3 * b + 1, 3 * b + 2], 1).ravel()  # (y, z) of every node, interleaved
@@ -110,23 +121,43 @@ class HydroPaperStepper(PaperStepper):
         self._rx = 3 * (n + 1)  # the sphere's rotation about e_x (θ_t = Ω, see base_tangent)
         self._pde = slice(9, 9 + 2 * (n - 4))  # PDE rows of the interior nodes 2 … N−3
         self._int = slice(4, 2 * n - 4)  # their rows in node ordering (2j + a)
+        # f = T_s D1 + T D2 − D4 on the union of the three stencils' patterns (CSR), so that each
+        # step only forms the values (force_density)
+        d1, d2, d4 = (d.matrix() for d in (g.d1, g.d2, g.d4))
+        pattern = (abs(d1) + abs(d2) + abs(d4)).tocsr()
+        pattern.sort_indices()
+        self._f_indptr, self._f_indices = pattern.indptr, pattern.indices
+        rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
+        self._f_rows = rows
+        self._f_d1, self._f_d2, self._f_d4 = (np.asarray(d[rows, pattern.indices]).ravel()
+                                              for d in (d1, d2, d4))
+        # dense_matrix: where each entry of the banded LAPACK storage goes
+        m, ku = self.n_unknowns, self.ku
+        nd = self.kl + ku + 1 + self.kl  # the rows solve_banded's storage may have (kl extra)
+        dd, cc = np.meshgrid(np.arange(nd), np.arange(m), indexing="ij")
+        rr = cc + dd - ku
+        self._band_ok = (rr >= 0) & (rr < m)
+        self._band_flat = (rr * m + cc)[self._band_ok]
 
     def dense_matrix(self, ab: np.ndarray) -> np.ndarray:
         """The (2N+5)² matrix of the banded LAPACK storage ``ab`` of :meth:`assemble`."""
-        m, ku = self.n_unknowns, self.ku
-        a = np.zeros((m, m))
-        cols = np.arange(m)
-        for d in range(ab.shape[0]):
-            rows = cols + d - ku
-            ok = (rows >= 0) & (rows < m)
-            a[rows[ok], cols[ok]] = ab[d, cols[ok]]
-        return a
+        m = self.n_unknowns
+        a = np.zeros(m * m)
+        ok = self._band_ok[: ab.shape[0]]
+        a[self._band_flat[: np.count_nonzero(ok)]] = ab[ok]
+        return a.reshape(m, m)
 
     def force_density(self, tension: np.ndarray) -> sp.csr_matrix:
         """f = T_s r_s + T r_ss − r_ssss at every node as a sparse (N, N) map acting on each of the
         y and z components of r^{k+1}, with T = T^{k+1} known (one-sided stencils at the ends)."""
+        n = self.grid.n
+        return sp.csr_matrix((self._force_values(tension), self._f_indices, self._f_indptr), shape=(n, n))
+
+    def _force_values(self, tension: np.ndarray) -> np.ndarray:
+        """The CSR values of :meth:`force_density` (pattern ``_f_indptr``, ``_f_indices``)."""
         ts = self.grid.d1.apply(tension)
-        return sp.csr_matrix(ts[:, None] * self._d1m + tension[:, None] * self._d2m - self._d4m)
+        rows = self._f_rows
+        return ts[rows] * self._f_d1 + tension[rows] * self._f_d2 - self._f_d4
 
     def _times_force(self, cols: np.ndarray, fn: sp.csr_matrix) -> np.ndarray:
         """``cols`` (q, 2N) · W · f: the velocities (q rows) of the blob forces F_j = w_j f_j as a map
@@ -135,14 +166,30 @@ class HydroPaperStepper(PaperStepper):
         b = (cols.reshape(q, n, 2) * self._weights[None, :, None]).transpose(0, 2, 1).reshape(2 * q, n)
         return (fn.T @ b.T).T.reshape(q, 2, n).transpose(0, 2, 1).reshape(q, 2 * n)
 
-    def mobility(self, st: State) -> np.ndarray:
-        """Grand mobility at the state ``st`` (sphere blob 0, filament blobs 1 … N, the sphere's torque
-        last), in the 3D layout of :func:`~elastoquincke.physics.hydro.grand_mobility`, μ = μ̄/8π."""
+    def _positions(self, st: State) -> np.ndarray:
         n = self.grid.n
         x = np.zeros((n + 1, 3))
         x[0, 1:] = st.x_p
         x[1:, 1:] = st.r
-        return grand_mobility(x, self._radii, self._visc, rotating=[0])
+        return x
+
+    def mobility(self, st: State) -> np.ndarray:
+        """Grand mobility at the state ``st`` (sphere blob 0, filament blobs 1 … N, the sphere's torque
+        last), in the 3D layout of :func:`~elastoquincke.physics.hydro.grand_mobility`, μ = μ̄/8π.
+        (The step itself never forms it: :meth:`add_interactions`.)"""
+        return grand_mobility(self._positions(st), self._radii, self._visc, rotating=[0])
+
+    def sphere_mobility_rows(self, st: State) -> np.ndarray:
+        """The rows of the grand mobility of the sphere's (U_y, U_z, Ω_x) against the filament blobs'
+        (y, z) forces, shape (3, 2N), in O(N); by symmetry of 𝓜 their transpose is the filament's
+        velocity from the sphere's force and torque."""
+        x = self._positions(st)
+        tt = rpy_translation(x, self._radii, self._visc, rows=[0])[0, 1:]  # (N, 3, 3)
+        rt = rpy_rotation_translation(x, self._radii, self._visc, rows=[0])[0, 1:]
+        out = np.empty((3, 2 * self.grid.n))
+        out[0:2] = tt[:, 1:, 1:].transpose(1, 0, 2).reshape(2, -1)
+        out[2] = rt[:, 0, 1:].ravel()
+        return out
 
     def sphere_loads(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(F_p (2, 2N+5), T_p (2N+5,)): the force and torque the sphere exerts on the fluid as linear
@@ -156,27 +203,62 @@ class HydroPaperStepper(PaperStepper):
         t_p[2] = 0.0
         return f_p / s3, t_p / s3
 
-    def add_interactions(self, a: np.ndarray, st: State, tension: np.ndarray) -> None:
-        """Add the interaction terms (module docstring) to the dense step matrix ``a`` in place."""
+    def local_drag_blocks(self, st: State) -> np.ndarray:
+        """𝓛_i = (−c/μ̄)(I + r_s r_s) per node, (N, 2, 2), at the lagged (unnormalised) tangent."""
+        t = self.grid.d1.apply(st.r)
+        p = self.params
+        return (-p.c / p.mu) * (np.eye(2)[None] + t[:, :, None] * t[:, None, :])
+
+    def add_interactions(self, a: np.ndarray, st: State, tension: np.ndarray, *,
+                         compiled: bool | None = None) -> None:
+        """Add the interaction terms (module docstring) to the dense step matrix ``a`` in place.
+
+        ``compiled`` (default: unless numba's JIT is disabled) adds the filament's self-interaction with
+        the kernel of :mod:`._hydro_step_kernels` (the RPY blocks evaluated pairwise, once per pair, and
+        applied to the banded f, never forming 𝓜); ``compiled=False`` is the NumPy reference that forms
+        the grand mobility and multiplies (the same numbers to round-off; a test)."""
+        if compiled is None:
+            from ._jit import COMPILED as compiled
         p, h = self.params, self.grid.h
         c0, s3 = N_PARTICLE, h**3
-        fn = self.force_density(tension)  # f of r^{k+1}, per component
-        mg = self.mobility(st)
-        ft, n = self._ft, self.grid.n
-        v = np.zeros((2 * n, self.n_unknowns))  # extra filament velocity, a map of u
+        n = self.grid.n
+        factor = -self.scale_pde * p.mu
+        if compiled:
+            from . import _hydro_step_kernels as kern
+
+            data, r = self._force_values(tension), np.ascontiguousarray(st.r)
+            fn = None
+        else:
+            fn = self.force_density(tension)  # f of r^{k+1}, per component
         if self.filament_model == "rpy":
-            # 𝓜_ff W f − 𝓛 f, with 𝓛 the paper's local drag at the lagged (unnormalised) tangent
-            v[:, c0:] = self._times_force(mg[np.ix_(ft, ft)], fn)
-            t = self.grid.d1.apply(st.r)
-            loc = (-p.c / p.mu) * (np.eye(2)[None] + t[:, :, None] * t[:, None, :])  # (N, 2, 2)
-            v[:, c0:] -= (loc[:, :, None, :] * fn.toarray()[:, None, :, None]).reshape(2 * n, 2 * n)
+            loc = self.local_drag_blocks(st)
+            if compiled:
+                kern.add_filament_rows(a, self._pde.start, c0, factor, r, self._af, self._visc,
+                                       self._weights, loc, self._f_indptr, self._f_indices, data, 2, n - 2)
+            else:
+                mg = self.mobility(st)
+                ft = self._ft
+                # 𝓜_ff W f − 𝓛 f, with 𝓛 the paper's local drag at the lagged (unnormalised) tangent
+                v = self._times_force(mg[np.ix_(ft, ft)], fn)
+                v -= (loc[:, :, None, :] * fn.toarray()[:, None, :, None]).reshape(2 * n, 2 * n)
+                a[self._pde, c0:] += factor * v[self._int]
         if self.coupling:
             f_p, t_p = self.sphere_loads(a)
-            v += mg[np.ix_(ft, self._sp)] @ f_p + np.outer(mg[ft, self._rx], t_p)
-            back = self._times_force(mg[np.r_[self._sp, self._rx]][:, ft], fn)  # U, Ω from W f
+            # (3, 2N): U_y, U_z, Ω_x of the sphere from the blob forces; U, Ω from W f
+            if compiled:
+                rows = kern.sphere_rows(np.ascontiguousarray(st.x_p, dtype=float), p.alpha, r, self._af,
+                                        self._visc)
+                back = kern.rows_times_force(rows, self._weights, self._f_indptr, self._f_indices, data)
+            else:
+                rows = self.sphere_mobility_rows(st)
+                back = self._times_force(rows, fn)
+            # the filament's velocity from the sphere's force and torque (the transposed rows), only on
+            # the few unknowns F_p, T_p depend on (the sphere's and the base nodes')
+            nz = np.flatnonzero((f_p != 0.0).any(0) | (t_p != 0.0))
+            v = rows[:2, self._int].T @ f_p[:, nz] + np.outer(rows[2, self._int], t_p[nz])
             a[3:5, c0:] += (s3 * p.translational_drag) * back[:2]
             a[2, c0:] -= (s3 * p.eta) * back[2]
-        a[self._pde] -= (self.scale_pde * p.mu) * v[self._int]
+            a[self._pde, nz] += factor * v
 
     def step(self, st: State) -> State:
         """One step: the paper's tension solve, then the coupled solve with the interactions."""
@@ -184,9 +266,8 @@ class HydroPaperStepper(PaperStepper):
         ab, rhs = self.assemble(st, tension)
         a = self.dense_matrix(ab)
         self.add_interactions(a, st, tension)
-        u = lu_solve(lu_factor(a, check_finite=False), rhs, check_finite=False)
-        return self._unpack(st, u, tension)
-
+        lu = lu_factor(a, overwrite_a=True, check_finite=False)
+        return self._unpack(st, lu_solve(lu, rhs, check_finite=False), tension)
 
     def diagnostics(self, st: State) -> dict[str, float]:
         """:meth:`PaperStepper.diagnostics`; with the coupling on, ``torque_hydro`` is the hydrodynamic

@@ -10,7 +10,8 @@ Model variants: ``"full"`` — the sphere with its planar filament (``Params(fil
 ``"particle"`` — the lone sphere (``Params(filament=False)``); ``"full3d"`` and ``"particle3d"`` — the
 same in three dimensions (``Params(motion="3d")``, :mod:`.three_d`); ``"full-rpy"`` — the planar
 sphere and filament with hydrodynamic interactions (``Params(hydrodynamics="rpy")``,
-:mod:`.hydro_stepper`); see :func:`model_of`.
+:mod:`.hydro_stepper`); ``"multi3d"`` — several filaments on the sphere in 3D
+(``Params(motion="3d", clamps=...)``, :mod:`.three_d_multi`); see :func:`model_of`.
 
 A new scheme is one module with a ``build(params, numerics, backend)`` function that returns a stepper
 (the interface is described in ``docs/architecture.md``), one :class:`SchemeInfo` entry below, and a
@@ -106,7 +107,8 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         name="bdf2",
         order=2,
         description="second-order BDF with the tension solved together with the shape",
-        builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build"},
+        builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build",
+                  "full3d": f"{_PKG}.three_d_bdf2:build", "particle3d": f"{_PKG}.three_d_bdf2:build"},
         # 0.025: σ_r 0.34 %, amplitude 0.045 %, period 0.051 % (0.03 meets them too, σ_r 0.498 %,
         # but does not divide the default save_every = 0.05; 0.04 misses σ_r, 0.91 %)
         default_dt=0.025,
@@ -117,7 +119,7 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         description="the paper's Appendix A scheme: backward Euler with the tension lagged",
         builders={"full": f"{_PKG}.fast:build", "particle": f"{_PKG}.particle:build",
                   "full3d": f"{_PKG}.three_d_fast:build", "particle3d": f"{_PKG}.three_d_fast:build",
-                  "full-rpy": f"{_PKG}.hydro_stepper:build"},
+                  "full-rpy": f"{_PKG}.hydro_stepper:build", "multi3d": f"{_PKG}.three_d_multi:build"},
         stability_hint=_paper_hint,
         default_dt=5e-3,  # the paper's Δt, and β_p·Δt = 0.5 at β_p = 100 (its stability limit)
     ),
@@ -151,9 +153,12 @@ def scheme_info(name: str) -> SchemeInfo:
 def model_of(params: Params) -> str:
     """The model variant a parameter set describes: ``"full"`` or ``"particle"``, with the suffix
     ``"3d"`` when ``params.motion == "3d"`` (``"full3d"``, ``"particle3d"``), and ``"-rpy"`` when
-    ``params.hydrodynamics == "rpy"`` (``"full-rpy"``, :mod:`.hydro_stepper`)."""
+    ``params.hydrodynamics == "rpy"`` (``"full-rpy"``, :mod:`.hydro_stepper`); ``"multi3d"`` for
+    several filaments in 3D (``Params.clamps`` with more than one pair, :mod:`.three_d_multi`)."""
     base = "full" if params.filament else "particle"
     base = base + "3d" if getattr(params, "motion", "planar") == "3d" else base
+    if base == "full3d" and getattr(params, "n_filaments", 1) > 1:  # Params.clamps: several filaments
+        return "multi3d"
     hydro = getattr(params, "hydrodynamics", "local")
     return base if hydro == "local" else f"{base}-{hydro}"
 
@@ -178,7 +183,8 @@ def make_stepper(params: Params, numerics: Numerics, backend: str | None = None)
 def check_compatible(params: Params, numerics: Numerics) -> None:
     """ParameterError unless ``params`` and ``numerics`` make a run together: the scheme
     ``numerics.scheme`` has a stepper for the model of ``params``
-    (:func:`~elastoquincke.numerics.registry.model_of`; ``motion="3d"`` needs ``scheme="paper"``), and
+    (:func:`~elastoquincke.numerics.registry.model_of`; ``motion="3d"`` has ``scheme="bdf2"`` and
+    ``"paper"``), and
     the 3D-only initial conditions ``eps_P_out`` and ``phi0`` are left at 0 for a planar run (never
     silently ignored)."""
     if params.motion != "3d":
@@ -186,6 +192,9 @@ def check_compatible(params: Params, numerics: Numerics) -> None:
             if getattr(numerics, name) != 0.0:
                 raise ParameterError(f"{name} (3D initial condition) must be 0 with motion='planar', got "
                                      f"{getattr(numerics, name):g}; pass motion='3d' (--motion 3d)")
+    if params.motion == "3d" and numerics.stop == "growth":
+        raise ParameterError("stop='growth' (fit of the planar linear phase) is for motion='planar', got "
+                             "motion='3d'; pass stop='decided' (--until decided)")
     info = scheme_info(numerics.scheme)
     model = model_of(params)
     if model in info.builders:
@@ -197,6 +206,10 @@ def check_compatible(params: Params, numerics: Numerics) -> None:
             f"with the model {model!r} (implemented: "
             f"{', '.join(f'scheme={n!r}' for n in have) or 'none for this model'}; "
             "hydrodynamics='rpy' needs motion='planar', filament=True, scheme='paper')")
+    if model == "multi3d" and have:
+        raise ParameterError(f"several filaments (clamps with {params.n_filaments} pairs) are implemented "
+                             f"for scheme={' or '.join(map(repr, have))} only; pass scheme={have[0]!r} "
+                             f"(got scheme={numerics.scheme!r})")
     if params.motion == "3d" and have:
         raise ParameterError(f"motion='3d' is implemented for scheme={' or '.join(map(repr, have))} only; "
                              f"pass scheme={have[0]!r} (got scheme={numerics.scheme!r})")

@@ -83,6 +83,10 @@ class State3D:
     r: np.ndarray | None = None
     tension: np.ndarray | None = None
     q_check: np.ndarray = field(default_factory=_quat_identity)
+    #: what a multistep scheme needs of step k−1 besides ``q_prev`` (``scheme="bdf2"``,
+    #: :mod:`.three_d_bdf2`: [r^{k−1} (3N, x/y/z interleaved), x_p^{k−1} (3), P_b^{k−1} (3)] with the
+    #: filament, [P_b^{k−1}] for the lone sphere); None for one-step schemes and at the start
+    history: np.ndarray | None = None
 
     def copy(self) -> State3D:
         return replace(
@@ -96,6 +100,7 @@ class State3D:
             r=None if self.r is None else self.r.copy(),
             tension=None if self.tension is None else self.tension.copy(),
             q_check=self.q_check.copy(),
+            history=None if self.history is None else self.history.copy(),
         )
 
     @property
@@ -125,6 +130,9 @@ class State3D:
         """
         g = q3.quat_from_axis_angle(axis, angle)
         G = q3.rotation_matrix(g)
+        hist = None if self.history is None else self.history.copy()
+        if hist is not None and hist.size > 3:  # r^{k−1} and x_p^{k−1} are lab vectors; P_b^{k−1} is not
+            hist[:-3] = (hist[:-3].reshape(-1, 3) @ G.T).ravel()
         return replace(
             self.copy(),
             q=q3.quat_mul(g, self.q),
@@ -134,6 +142,7 @@ class State3D:
             x_p=G @ self.x_p,
             U=G @ self.U,
             r=None if self.r is None else self.r @ G.T,
+            history=hist,
         )
 
 
@@ -298,6 +307,10 @@ class ThreeDStepper:
     def __init__(self, params: Params, numerics: Numerics, *, eps_P_out: float = 0.0, phi0: float = 0.0,
                  axial_drag: bool = False):
         _check_numerics(numerics)
+        if params.n_filaments > 1:
+            raise ParameterError(f"ThreeDStepper has one filament, got clamps for {params.n_filaments}: "
+                                 "several filaments are the model 'multi3d' (make_stepper, "
+                                 "numerics.three_d_multi.MultiFilamentStepper3D)")
         self.params = params
         self.numerics = numerics
         self.dt = numerics.dt

@@ -235,7 +235,7 @@ def make_stepper_3d(params: Params, numerics: Numerics, *, eps_P_out: float = 0.
     or ``"numba"``, :class:`FastThreeDStepper` (compiled; the reference
     :class:`~.three_d.ThreeDStepper` with a one-time warning on the ``elastoquincke.numerics`` logger
     when the kernels cannot be used), with ``"numpy"`` the reference. Both give the same trajectory to
-    round-off. ``numerics.scheme`` must be ``"paper"`` (the only scheme in 3D so far). ``axial_drag``:
+    round-off. ``numerics.scheme`` must be ``"paper"`` (bdf2 in 3D: :mod:`.three_d_bdf2`). ``axial_drag``:
     see :class:`~.three_d.ThreeDStepper` (no effect without the filament).
     """
     if backend is not None and backend not in BACKENDS_3D:
@@ -257,13 +257,8 @@ def build(params: Params, numerics: Numerics, backend: str | None = None):
     """Registry builder (``function(params, numerics, backend)``, :mod:`.registry`) of the 3D model.
 
     The out-of-plane perturbation and the rotation about the field axis are ``numerics.eps_P_out`` and
-    ``numerics.phi0``, the axial drag ``params.axial_drag``. ``numerics.stop="decided"`` is refused: the
-    stop rule classifies the planar Ω(t) only.
+    ``numerics.phi0``, the axial drag ``params.axial_drag``. ``numerics.stop="decided"`` is the run's
+    (:func:`~elastoquincke.analysis.stopping.rule_for` picks the 3D classifier for these models).
     """
-    if numerics.stop != "t_end":
-        raise ParameterError(
-            f"stop={numerics.stop!r} is implemented for motion='planar' only (the stop-when-decided rule "
-            "classifies the planar rotation rate); use stop='t_end' with motion='3d'"
-        )
     return make_stepper_3d(params, numerics, eps_P_out=numerics.eps_P_out, phi0=numerics.phi0,
                            axial_drag=params.axial_drag, backend=backend)

@@ -3,7 +3,8 @@ r"""Hydrodynamic interactions of the sphere and the filament: a Rotne–Prager�
 The paper (§2, eqs. local and force_torque_non) keeps only the local slender-body drag on the filament
 and the isolated-sphere drags on the particle. This module builds the validated core of an interacting
 alternative (issue 14): a dense, symmetric positive-definite grand mobility for the sphere and the
-filament, plus the rigid-body resistances used to validate it. It is not yet coupled to a time stepper.
+filament, plus the rigid-body resistances used to validate it. The planar time stepper with these
+interactions is :mod:`elastoquincke.numerics.hydro_stepper`.
 
 Units
 -----
@@ -216,9 +217,10 @@ def _geometry(x, a, mu, rows=None, cols=None):
     return r, e, ai, aj
 
 
-def rpy_translation(x, a, mu: float) -> np.ndarray:
-    """Translation–translation blocks, shape (n, n, 3, 3): U_i = Σ_j M[i, j]·F_j (self: I/(6πμa_i))."""
-    r, e, ai, aj = _geometry(x, a, mu)
+def rpy_translation(x, a, mu: float, rows=None) -> np.ndarray:
+    """Translation–translation blocks, shape (m, n, 3, 3) for the blobs ``rows`` (default all):
+    U_i = Σ_j M[i, j]·F_j (self: I/(6πμa_i))."""
+    r, e, ai, aj = _geometry(x, a, mu, rows, None)
     return _tensor(*_scalars_tt(r, ai, aj, mu), e)
 
 

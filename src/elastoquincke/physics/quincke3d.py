@@ -244,15 +244,18 @@ def axial_drag_coefficient(params: Params) -> float:
     return 0.5 * params.mu * params.eps**2
 
 
-def clamp_geometry(params: Params) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Body components (b, t, δb) of the clamp (``Params.clamp_angle`` β, ``clamp_tangent_angle`` χ).
+def clamp_geometry(params: Params, k: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Body components (b, t, δb) of the clamp of filament ``k`` (``Params.clamp_angle`` β,
+    ``clamp_tangent_angle`` χ; with several filaments the k-th pair of ``Params.clamps``,
+    :attr:`~elastoquincke.params.Params.clamp_pairs`).
 
     b = α(sin β e_2 − cos β e_3) is the base point relative to the centre, t = sin χ e_2 − cos χ e_3
     the clamped base tangent, δb = b − α t the part of b that the paper's radial form α r_s(0) misses
     (exactly 0 for the default β = χ = 0, b = −α e_p, t = −e_p: eqs nonbrs_s0, num_bc_s0_1). The
     filament's line passes at the distance |b × t| = α|sin(β − χ)| from the centre.
     """
-    be, ch, al = params.clamp_angle, params.clamp_tangent_angle, params.alpha
+    be, ch = params.clamp_pairs[k]
+    al = params.alpha
     b = np.array([0.0, al * math.sin(be), -al * math.cos(be)])
     t = np.array([0.0, math.sin(ch), -math.cos(ch)])
     return b, t, b - al * t

@@ -60,8 +60,12 @@ def _scales(params: Params, n: int) -> np.ndarray:
 
 
 def step_jacobian(params: Params, n: int, dt: float, state: State | None = None,
-                  rel_step: float | None = None) -> np.ndarray:
+                  rel_step: float | None = None, stepper=None) -> np.ndarray:
     """Jacobian ∂z^{k+1}/∂z^k of one :class:`PaperStepper` step (dense, 2N+8 square).
+
+    ``stepper``: a planar paper-scheme stepper on this grid and Δt to differentiate instead of the
+    one :func:`make_stepper` builds (e.g. a :class:`~elastoquincke.numerics.hydro_stepper.HydroPaperStepper`
+    with some interaction terms off, :mod:`.interactions`); it must have the state layout above.
 
     Fourth-order central differences (f(±h), f(±2h)): the step is strongly nonlinear on small scales
     (the penalty term μ̄β_p(1 − |r_s|²)/c of eq. fila_T reacts quadratically to a perturbation), and the
@@ -71,7 +75,9 @@ def step_jacobian(params: Params, n: int, dt: float, state: State | None = None,
     """
     if rel_step is None:
         rel_step = min(1e-6, 4e-4 / n**2)
-    stepper = make_stepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0), scheme="paper"), backend="numpy")
+    if stepper is None:
+        stepper = make_stepper(params, Numerics(n=n, dt=dt, t_end=max(dt, 1.0), scheme="paper"),
+                               backend="numpy")
     st0 = state if state is not None else stationary_state(params, n)
     z0 = state_to_vector(st0)
     sc = _scales(params, n)

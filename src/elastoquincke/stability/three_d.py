@@ -90,11 +90,12 @@ class Reduced3DMap:
                  q_ref: np.ndarray | None = None, backend: str | None = None):
         if not params.filament:
             raise ParameterError("Reduced3DMap needs the filament (params.filament=True)")
-        if params.clamp_angle != 0.0 or params.clamp_tangent_angle != 0.0:
+        if params.clamp_pairs != ((0.0, 0.0),):  # an offset clamp, or several filaments (Params.clamps)
             # the reduction drops the spin angle about e_p, a symmetry of the radial clamp only
             raise ParameterError(
                 "the 3D stability tools need the radial clamp (clamp_angle = clamp_tangent_angle = 0), got "
-                f"clamp_angle={params.clamp_angle:g}, clamp_tangent_angle={params.clamp_tangent_angle:g}")
+                f"clamp_angle={params.clamp_angle:g}, clamp_tangent_angle={params.clamp_tangent_angle:g}, "
+                f"clamps={params.clamps!r}")
         self.params = params
         self.n = int(n)
         self.dt = float(dt)

@@ -304,6 +304,26 @@ class SweepResult:
         }
 
 
+def _check_points(points: Sequence[Point]) -> None:
+    """ParameterError (one line, before anything runs) for a full-model point whose scheme has no
+    stepper for its model, e.g. ``hydrodynamics="rpy"`` with ``scheme="bdf2"`` or ``motion="3d"``
+    (:func:`elastoquincke.numerics.registry.check_compatible`)."""
+    from ..numerics.registry import check_compatible
+
+    seen = set()
+    for p in points:
+        if p.model != "full":
+            if getattr(p.params, "hydrodynamics", "local") != "local":
+                raise ParameterError(f"hydrodynamics={p.params.hydrodynamics!r} is an option of the full "
+                                     f"model, not of model={p.model!r}")
+            continue
+        what = (p.params.hydrodynamics, p.params.motion, p.params.filament, p.numerics.scheme,
+                p.numerics.eps_P_out, p.numerics.phi0)
+        if what not in seen:
+            seen.add(what)
+            check_compatible(p.params, p.numerics)
+
+
 def run_sweep(
     axes: Mapping[str, Any] | None,
     out: str | os.PathLike,
@@ -341,6 +361,7 @@ def run_sweep(
             raise ParameterError("give the grid axes (e.g. {'mu': [600, 635]}) or a list of points")
         points = grid(axes, base, model=model)
     points = list(points)
+    _check_points(points)
     st = Store(store if store is not None else out_dir)
     manifest = _manifest(points, axes or {}, base, model, st, out_dir, keep_runs, series_samples)
     stats = RunStats()

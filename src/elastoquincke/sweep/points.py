@@ -26,7 +26,8 @@ import numpy as np
 from ..params import Numerics, ParameterError, Params
 
 #: Names of the physical and numerical parameters, as the CLI and the files spell them.
-PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Params))
+#: (``clamps``, the clamp list of several filaments, is not a sweep axis: the table keeps its columns)
+PARAM_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Params) if f.name != "clamps")
 NUMERIC_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Numerics))
 AXIS_NAMES: tuple[str, ...] = PARAM_NAMES + NUMERIC_NAMES
 #: Fields of ``Numerics`` that a run of the minimal model reads (the others do not enter its key).
