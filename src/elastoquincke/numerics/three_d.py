@@ -159,6 +159,47 @@ def _initial_orientation(theta0: float, phi0: float) -> np.ndarray:
     return q3.quat_mul(q3.quat_from_axis_angle([0.0, 0.0, 1.0], phi0), q3.quat_from_planar(theta0))
 
 
+def init_filament_3d(stepper, params: Params, numerics: Numerics, eps_P_out: float, phi0: float,
+                     axial_drag: bool) -> None:
+    """The set-up every one-filament 3D stepper shares (the paper scheme's :class:`ThreeDStepper` and
+    the bdf2 one): parameters, grid, checked 3D initial conditions, the optional axial drag γ of the
+    torque −γ (e_p·Ω) e_p (0 when off), and the clamp in body components — base point b, base tangent
+    t, δb = b − α t (:func:`~..physics.quincke3d.clamp_geometry`; the paper's radial clamp:
+    b = −α e_3, t = −e_3) — with ``clamp_offset`` True when the filament's line misses the centre
+    (δb ≠ 0: the extra base terms are assembled)."""
+    stepper.params = params
+    stepper.numerics = numerics
+    stepper.dt = numerics.dt
+    stepper.grid = Grid(numerics.n)
+    stepper.eps_P_out, stepper.phi0 = _check_ic(eps_P_out, phi0)
+    if not isinstance(axial_drag, bool):
+        raise ParameterError(f"axial_drag must be True or False, got {axial_drag!r}")
+    stepper.axial_drag = axial_drag
+    stepper.gamma_axial = q3.axial_drag_coefficient(params) if axial_drag else 0.0
+    stepper.clamp_b, stepper.clamp_t, stepper.clamp_db = q3.clamp_geometry(params)
+    stepper.clamp_offset = bool(np.any(stepper.clamp_db != 0.0))
+
+
+def state_after_step(st: State3D, u: np.ndarray, tension: np.ndarray, q_check, dt: float) -> State3D:
+    """The state after one step of the paper scheme in 3D from the solution ``u`` = [U, Ω, P_b, r] of
+    the coupled solve: the orientation advanced by exp(ΔtΩ^{k+1}) (implicit, as in eq.
+    num_torque_free_dis), x_p by ΔtU^{k+1} (eq. num_force_free), the filament rows reshaped."""
+    U, om = u[0:3].copy(), u[3:6].copy()
+    return State3D(
+        t=(st.step + 1) * dt,
+        step=st.step + 1,
+        q=q3.quat_normalize(q3.quat_mul(q3.quat_exp(dt * om), st.q)),
+        q_prev=st.q.copy(),
+        P=u[6:9].copy(),
+        omega=om,
+        x_p=st.x_p + dt * U,
+        U=U,
+        r=u[N_PARTICLE_3D:].reshape(-1, 3).copy(),
+        tension=tension,
+        q_check=q_check,
+    )
+
+
 def _check_ic(eps_P_out: float, phi0: float) -> tuple[float, float]:
     out = []
     for name, v, meaning in (("eps_P_out", eps_P_out, "out-of-plane dipole perturbation"),
@@ -311,21 +352,7 @@ class ThreeDStepper:
             raise ParameterError(f"ThreeDStepper has one filament, got clamps for {params.n_filaments}: "
                                  "several filaments are the model 'multi3d' (make_stepper, "
                                  "numerics.three_d_multi.MultiFilamentStepper3D)")
-        self.params = params
-        self.numerics = numerics
-        self.dt = numerics.dt
-        self.grid = Grid(numerics.n)
-        self.eps_P_out, self.phi0 = _check_ic(eps_P_out, phi0)
-        if not isinstance(axial_drag, bool):
-            raise ParameterError(f"axial_drag must be True or False, got {axial_drag!r}")
-        self.axial_drag = axial_drag
-        #: γ of the optional axial drag torque −γ (e_p·Ω) e_p (0 when off; :attr:`axial_drag`)
-        self.gamma_axial = q3.axial_drag_coefficient(params) if axial_drag else 0.0
-        #: the clamp in body components: base point b, base tangent t, δb = b − α t
-        #: (:func:`~..physics.quincke3d.clamp_geometry`; the paper's radial clamp: b = −α e_3, t = −e_3)
-        self.clamp_b, self.clamp_t, self.clamp_db = q3.clamp_geometry(params)
-        #: True when the filament's line misses the centre (δb ≠ 0): the extra base terms are assembled
-        self.clamp_offset = bool(np.any(self.clamp_db != 0.0))
+        init_filament_3d(self, params, numerics, eps_P_out, phi0, axial_drag)
         self._setup()
 
     # ---- set-up -----------------------------------------------------------------------------------
@@ -490,21 +517,7 @@ class ThreeDStepper:
         tension = self.solve_tension(st)
         ab, rhs, qc = self.assemble(st, tension)
         u = solve_banded((self.kl, self.ku), ab, rhs, check_finite=False)
-        dt = self.dt
-        U, om = u[0:3].copy(), u[3:6].copy()
-        return State3D(
-            t=(st.step + 1) * dt,
-            step=st.step + 1,
-            q=q3.quat_normalize(q3.quat_mul(q3.quat_exp(dt * om), st.q)),
-            q_prev=st.q.copy(),
-            P=u[6:9].copy(),
-            omega=om,
-            x_p=st.x_p + dt * U,
-            U=U,
-            r=u[N_PARTICLE_3D:].reshape(-1, 3).copy(),
-            tension=tension,
-            q_check=qc,
-        )
+        return state_after_step(st, u, tension, qc, self.dt)
 
     # ---- initial state and diagnostics ------------------------------------------------------------
     def initial_state(self) -> State3D:

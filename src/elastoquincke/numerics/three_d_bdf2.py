@@ -42,8 +42,7 @@ from ..physics import quincke3d as q3
 from ._jit import warn_once
 from .banded import pattern_extents
 from .fast import stencil_arrays
-from .fd import Grid
-from .three_d import ParticleStepper3D, State3D, ThreeDStepper, _check_ic
+from .three_d import ParticleStepper3D, State3D, ThreeDStepper, _check_ic, init_filament_3d
 from .three_d_fast import FastThreeDStepper
 
 __all__ = ["ThreeDBDF2Stepper", "ParticleBDF2Stepper3D", "build"]
@@ -80,17 +79,7 @@ class ThreeDBDF2Stepper:
         if getattr(params, "n_filaments", 1) > 1:
             raise ParameterError(f"ThreeDBDF2Stepper has one filament, got clamps for {params.n_filaments}: "
                                  "several filaments are the model 'multi3d' (scheme='paper')")
-        self.params = params
-        self.numerics = numerics
-        self.dt = numerics.dt
-        self.grid = Grid(numerics.n)
-        self.eps_P_out, self.phi0 = _check_ic(eps_P_out, phi0)
-        if not isinstance(axial_drag, bool):
-            raise ParameterError(f"axial_drag must be True or False, got {axial_drag!r}")
-        self.axial_drag = axial_drag
-        self.gamma_axial = q3.axial_drag_coefficient(params) if axial_drag else 0.0
-        self.clamp_b, self.clamp_t, self.clamp_db = q3.clamp_geometry(params)
-        self.clamp_offset = bool(np.any(self.clamp_db != 0.0))
+        init_filament_3d(self, params, numerics, eps_P_out, phi0, axial_drag)
         self._kb = _kernels()
         self._k = importlib.import_module("elastoquincke.numerics._three_d_kernels")  # diagnostics
         self.backend = "numba" if self._kb.COMPILED else "python"

@@ -47,8 +47,15 @@ from scipy.linalg import solve, solve_banded
 from scipy.sparse.linalg import spsolve
 
 from ..params import Numerics, ParameterError, Params
-from ..physics import quincke3d as q3
-from .three_d import N_PARTICLE_3D, State3D, ThreeDStepper, _check_ic, _check_numerics, record_3d
+from .three_d import (
+    N_PARTICLE_3D,
+    State3D,
+    ThreeDStepper,
+    _check_ic,
+    _check_numerics,
+    record_3d,
+    state_after_step,
+)
 
 __all__ = ["MultiFilamentStepper3D", "SOLVERS", "build"]
 
@@ -234,21 +241,7 @@ class MultiFilamentStepper3D:
             ab, rk, qc = sub.assemble(sk, T)
             systems.append((ab, rk))
         u = self._solve_schur(systems) if self.solver == "schur" else self._solve_sparse(systems)
-        dt = self.dt
-        U, om = u[0:3].copy(), u[3:6].copy()
-        return State3D(
-            t=(st.step + 1) * dt,
-            step=st.step + 1,
-            q=q3.quat_normalize(q3.quat_mul(q3.quat_exp(dt * om), st.q)),
-            q_prev=st.q.copy(),
-            P=u[6:9].copy(),
-            omega=om,
-            x_p=st.x_p + dt * U,
-            U=U,
-            r=u[N_PARTICLE_3D:].reshape(-1, 3).copy(),
-            tension=np.concatenate(tensions),
-            q_check=qc,
-        )
+        return state_after_step(st, u, np.concatenate(tensions), qc, self.dt)
 
     # ---- diagnostics and the saved sample ---------------------------------------------------------
     def diagnostics(self, st: State3D) -> dict:
