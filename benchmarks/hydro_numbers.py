@@ -108,14 +108,13 @@ def plot(out: Path, png: Path) -> None:
     rows = [r for r in _load(out).values() if r["regime"] == "oscillating" and r["dt"] == 5e-3]
     fig, ax = plt.subplots(figsize=(6.0, 4.0))
     style = {"local": ("C0", "paper's local drag"), "rpy": ("C3", "with RPY interactions")}
-    for (model, n), mark in (((m, n), mk) for m in ("local", "rpy") for n, mk in ((51, "o--"), (101, "s-"))):
+    marks = ((51, "o--"), (101, "s-"), (201, "^:"))
+    for (model, n), mark in (((m, n), mk) for m in ("local", "rpy") for n, mk in marks):
         pts = sorted((r["mu"], r["swim_speed"]) for r in rows if r["model"] == model and r["n"] == n)
         if pts:
             mu, u = zip(*pts)
             ax.plot(mu, 1e3 * np.asarray(u), mark, color=style[model][0], ms=4,
                     label=f"{style[model][1]}, N = {n}")
-    # the optimum of the local model at N = 201 (the reproduce page, docs/figures.md)
-    ax.plot([822.7], [5.82], "*", color="C0", ms=9, label="paper's local drag, N = 201: optimum")
     ax.set_xlabel("μ̄")
     ax.set_ylabel(r"swimming speed $\mathcal{U}$ × 10³")
     ax.set_title("Fig. 7b with and without interactions (Ē = 1.5, α = 0.3, Δt = 5e-3)", fontsize=9)

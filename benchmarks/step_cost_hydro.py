@@ -14,7 +14,12 @@ paper's perturbed initial condition: Ω(t) on t ∈ [t_fit, t_end] fitted by A e
 With and without interactions, or each term alone (``--variants local rpy filament coupling``), at
 the μ̄ given (``--mu``), N (``--n``); μ̄_cri1 is where σ = 0.
 
-Run: ``OMP_NUM_THREADS=1 python benchmarks/step_cost_hydro.py cost`` (about a minute) and
+(3) ``cost3d``: the same for the 3D model (``motion="3d"``) at N = 31, 51, 101: the interacting 3D step
+(:class:`~elastoquincke.numerics.hydro_stepper_3d.HydroThreeDStepper`) and its parts against the planar
+interacting step and the 3D local steps.
+
+Run: ``OMP_NUM_THREADS=1 python benchmarks/step_cost_hydro.py cost`` (about a minute), ``... cost3d``,
+and
 ``... growth --mu 550 600 635 --n 51`` (about a minute per μ̄ and model at N = 51 on one core).
 """
 
@@ -29,7 +34,10 @@ from scipy.optimize import curve_fit
 
 from elastoquincke.numerics.fast import FastPaperStepper
 from elastoquincke.numerics.hydro_stepper import HydroPaperStepper
+from elastoquincke.numerics.hydro_stepper_3d import HydroThreeDStepper
 from elastoquincke.numerics.paper_numpy import PaperStepper
+from elastoquincke.numerics.three_d import ThreeDStepper
+from elastoquincke.numerics.three_d_fast import FastThreeDStepper
 from elastoquincke.params import Numerics, Params
 
 
@@ -93,6 +101,54 @@ def _cost_row(n: int, blocks: int, reference: bool) -> None:
           f"{ms[4]:7.2f} {ms[5]:7.2f}  {t_hyd / t_ref:9.1f}", flush=True)
 
 
+def cost3d(ns, blocks: int) -> None:
+    """(3) ``cost3d``: the 3D step with interactions (:class:`HydroThreeDStepper`) against the planar
+    interacting step and the 3D local steps (NumPy :class:`ThreeDStepper`, compiled
+    :class:`FastThreeDStepper`), from a 3D state 50 steps into a run (ε_out = 1e-2, φ₀ = 0.3), with the
+    parts of the 3D interacting step: tension + banded assembly + dense copy, interaction terms, LU."""
+    print("CPU ms per step (min over blocks); Ē = 1.5, μ̄ = 635, α = 0.3, Δt = 5e-3")
+    print(f"{'N':>5} {'planar rpy':>10} {'3d local numpy':>14} {'3d local numba':>14} {'3d rpy':>8} | "
+          f"3d rpy parts: {'tension+banded':>14} {'terms':>7} {'LU':>7}  {'3d rpy/planar rpy':>17}")
+    for n in ns:
+        _cost3d_row(n, blocks)
+
+
+def _cost3d_row(n: int, blocks: int) -> None:
+    nm = Numerics(n=n, dt=5e-3, scheme="paper")
+    p3 = Params(E=1.5, mu=635.0, alpha=0.3, motion="3d")
+    ref, fast = ThreeDStepper(p3, nm, eps_P_out=1e-2, phi0=0.3), FastThreeDStepper(p3, nm)
+    hyd = HydroThreeDStepper(p3.replace(hydrodynamics="rpy"), nm, eps_P_out=1e-2, phi0=0.3)
+    planar = HydroPaperStepper(Params(E=1.5, mu=635.0, alpha=0.3, hydrodynamics="rpy"), nm)
+    st = ref.initial_state()
+    for _ in range(50):
+        st = ref.step(st)
+    st2 = planar.initial_state()
+    for _ in range(50):
+        st2 = planar.step(st2)
+    k = max(3, 4000 // n)
+    kh = max(2, k // 4)
+    t_ref = _per_step(ref.step, st, k, blocks)
+    fast.step(st)
+    t_fast = _per_step(fast.step, st, 10 * k, blocks)
+    hyd.step(st)  # compile
+    t_hyd = _per_step(hyd.step, st, kh, blocks)
+    t_pl = _per_step(planar.step, st2, kh, blocks)
+    tension = hyd.solve_tension(st)
+    ab, rhs, _ = hyd.assemble(st, tension)
+    a = hyd.dense_matrix(ab)
+
+    def banded(s):
+        hyd.dense_matrix(hyd.assemble(s, hyd.solve_tension(s))[0])
+
+    t_band = _per_step(banded, st, kh, blocks)
+    t_terms = _per_step(lambda s: hyd.add_interactions(a.copy(), rhs.copy(), s, tension), st, kh, blocks)
+    t_lu = _per_step(lambda s: lu_solve(lu_factor(a, check_finite=False), rhs, check_finite=False), st,
+                     kh, blocks)
+    ms = [1e3 * x for x in (t_pl, t_ref, t_fast, t_hyd, t_band, t_terms, t_lu)]
+    print(f"{n:5d} {ms[0]:10.2f} {ms[1]:14.3f} {ms[2]:14.3f} {ms[3]:8.2f} |              {ms[4]:14.2f} "
+          f"{ms[5]:7.2f} {ms[6]:7.2f}  {t_hyd / t_pl:17.2f}", flush=True)
+
+
 def _model(t, a, sigma, omega, phi, b):
     return a * np.exp(sigma * t) * np.cos(omega * t + phi) + b
 
@@ -147,6 +203,9 @@ def main() -> None:
     c.add_argument("--blocks", type=int, default=3)
     c.add_argument("--reference", action="store_true",
                    help="also time the step with the NumPy reference assembly of the interactions")
+    c3 = sub.add_parser("cost3d")
+    c3.add_argument("--n", type=int, nargs="+", default=[31, 51, 101])
+    c3.add_argument("--blocks", type=int, default=3)
     g = sub.add_parser("growth")
     g.add_argument("--mu", type=float, nargs="+", default=[600.0, 635.0])
     g.add_argument("--n", type=int, nargs="+", default=[51])
@@ -156,6 +215,8 @@ def main() -> None:
     a = ap.parse_args()
     if a.what == "cost":
         cost(a.n, a.blocks, a.reference)
+    elif a.what == "cost3d":
+        cost3d(a.n, a.blocks)
     else:
         growth(a.mu, a.n, a.t_end, a.t_fit, a.variants)
 

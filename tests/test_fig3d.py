@@ -19,7 +19,7 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def test_figure_ids():
     assert figure_id("3d") == "3d" and figure_id("3D") == "3d" and figure_id(6) == 6 and figure_id("16") == 16
     assert figure_module("3d").__name__.endswith(".fig3d")
-    assert ALL_FIGURES == FIGURES + ("3d",)
+    assert ALL_FIGURES == FIGURES + ("3d", "hydro")
     for bad in ("2", "4d", "", 17):
         with pytest.raises(ValueError, match="figure must be one of"):
             figure_id(bad)

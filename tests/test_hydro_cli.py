@@ -4,6 +4,7 @@ sweep cache keys that never serve an interacting point from a local entry."""
 
 import json
 
+import pandas as pd
 import pytest
 from click.testing import CliRunner
 
@@ -81,23 +82,26 @@ def test_critical_exact_with_interactions(run):
 
 def test_sweep_refuses_what_is_not_implemented(run, tmp_path):
     out = tmp_path / "sw"
+    # (rpy with --scheme bdf2 is implemented: numerics/hydro_bdf2.py; bdf2-adaptive has none)
     _refused(run("sweep", "--E", 1.5, "--mu", 600, "--alpha", 0.3, "--hydrodynamics", "rpy", "--scheme",
-                 "bdf2", "--out", out, "--workers", 1, "--no-progress"), "scheme='bdf2'", "paper")
+                 "bdf2-adaptive", "--out", out, "--workers", 1, "--no-progress"), "scheme='bdf2-adaptive'",
+             "paper")
     _refused(run("sweep", "--E", 1.5, "--mu", 600, "--alpha", 0.3, "--hydrodynamics", "rpy", "--model",
                  "minimal", "--out", out, "--workers", 1, "--no-progress"), "minimal")
     _refused(run("thresholds", "--E", 1.5, "--alpha", 0.3, "--mu", "500,700", "--hydrodynamics", "rpy",
-                 "--scheme", "bdf2", "--workers", 1, "--no-progress", "--out", tmp_path / "th"),
-             "scheme='bdf2'")
+                 "--scheme", "bdf2-adaptive", "--workers", 1, "--no-progress", "--out", tmp_path / "th"),
+             "scheme='bdf2-adaptive'")
     _refused(run("figure", "3", "--hydrodynamics", "rpy", "--out", tmp_path), "figure 7")
 
 
 def test_sweep_refuses_interactions_in_3d_before_running(tmp_path):
-    """A grid point that no stepper implements (rpy with motion='3d') is refused before any point runs
-    (ParameterError from the registry's check_compatible), not recorded as a failed point."""
+    """A grid point that no stepper implements (rpy with motion='3d' and scheme='bdf2-adaptive') is
+    refused before any point runs (ParameterError from the registry's check_compatible), not recorded
+    as a failed point."""
     from elastoquincke.errors import ParameterError
 
     pts = [Point(Params(E=1.5, mu=600.0, alpha=0.3, motion="3d", hydrodynamics="rpy"),
-                 Numerics(n=11, dt=5e-3, t_end=0.1, scheme="paper"))]
+                 Numerics(n=11, dt=5e-3, t_end=0.1, scheme="bdf2-adaptive"))]
     with pytest.raises(ParameterError, match="rpy"):
         run_sweep(None, tmp_path / "sw3d", points=pts, workers=1)
     assert not (tmp_path / "sw3d" / "points").exists() or not any((tmp_path / "sw3d" / "points").iterdir())
@@ -105,8 +109,8 @@ def test_sweep_refuses_interactions_in_3d_before_running(tmp_path):
 
 def test_interacting_point_is_never_served_from_a_local_cache_entry(run, tmp_path):
     """The key hashes hydrodynamics (a non-default field enters the key), so a store that holds the
-    local point computes the interacting one; and --hydrodynamics rpy without --scheme runs the paper
-    scheme (the only one with interactions)."""
+    local point computes the interacting one; and --hydrodynamics rpy without --scheme runs the default
+    scheme bdf2 (numerics/hydro_bdf2.py)."""
     num = Numerics(n=11, dt=5e-3, t_end=0.1, scheme="paper")
     p_local = Params(E=1.5, mu=600.0, alpha=0.3)
     assert point_key(p_local, num) != point_key(p_local.replace(hydrodynamics="rpy"), num)
@@ -115,10 +119,13 @@ def test_interacting_point_is_never_served_from_a_local_cache_entry(run, tmp_pat
               "--workers", 1, "--no-progress", "--json"]
     first = _json(run("sweep", "--scheme", "paper", *common))
     assert (first["computed"], first["cached"]) == (1, 0)
-    second = _json(run("sweep", "--hydrodynamics", "rpy", *common))
+    second = _json(run("sweep", "--scheme", "paper", "--hydrodynamics", "rpy", *common))
     assert (second["computed"], second["cached"]) == (1, 0)  # not the local entry
-    again = _json(run("sweep", "--hydrodynamics", "rpy", *common))
+    again = _json(run("sweep", "--scheme", "paper", "--hydrodynamics", "rpy", *common))
     assert (again["computed"], again["cached"]) == (0, 1)  # its own entry
+    bdf = _json(run("sweep", "--hydrodynamics", "rpy", *common))
+    assert (bdf["computed"], bdf["cached"]) == (1, 0)  # the default scheme: not the paper entry
+    assert set(pd.read_csv(bdf["table"])["scheme"]) == {"bdf2"}
     # the same through the API: the two points have different rows (the motion differs)
     pts = [Point(p_local, num), Point(p_local.replace(hydrodynamics="rpy"), num)]
     res = run_sweep(None, tmp_path / "api", points=pts, store=out, workers=1)

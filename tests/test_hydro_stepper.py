@@ -179,12 +179,11 @@ def test_params_and_registry():
     p = Params(mu=600.0, hydrodynamics="rpy", **PAPER)
     assert model_of(p) == "full-rpy"
     assert model_of(Params(mu=600.0, **PAPER)) == "full"
-    for bad in (dict(scheme="bdf2"),):
-        with pytest.raises(ParameterError, match="hydrodynamics='rpy' is not implemented"):
-            make_stepper(p, Numerics(n=21, **bad))
-    for other in (dict(filament=False), dict(motion="3d")):
+    # scheme="bdf2" (the default) has its own interacting stepper (tests/test_hydro_bdf2.py)
+    assert type(make_stepper(p, Numerics(n=21))).__name__ == "HydroBDF2Stepper"
+    for other in (dict(filament=False),):  # motion="3d": tests/test_hydro_3d.py
         q = Params(mu=600.0, hydrodynamics="rpy", **PAPER, **other)
-        with pytest.raises(ParameterError, match="hydrodynamics='rpy' needs motion='planar'"):
+        with pytest.raises(ParameterError, match="hydrodynamics='rpy' needs filament=True"):
             make_stepper(q, Numerics(n=21, scheme="paper"))
 
 
@@ -195,8 +194,6 @@ def test_simulate_runs_with_interactions():
                    Numerics(n=21, dt=5e-3, t_end=0.1, scheme="paper"))
     assert res.success
     assert res.model == "full" and "r" in res.dataset  # shapes written as for the paper's planar model
-    with pytest.raises(ParameterError, match="hydrodynamics"):
-        simulate(Params(mu=600.0, hydrodynamics="rpy", **PAPER), Numerics(n=21, t_end=0.1))
 
 
 def test_sweep_keys_unchanged_by_the_default():

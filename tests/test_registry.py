@@ -34,6 +34,7 @@ def test_every_entry_builds_a_stepper_for_every_model_it_declares():
             params = {"full": P, "particle": P.replace(filament=False), "full3d": P.replace(motion="3d"),
                       "particle3d": P.replace(filament=False, motion="3d"),
                       "full-rpy": P.replace(hydrodynamics="rpy"),
+                      "full3d-rpy": P.replace(motion="3d", hydrodynamics="rpy"),
                       "multi3d": P.replace(motion="3d", clamps=((0.0, 0.0), (1.5708, 1.5708)))}[model]
             assert model_of(params) == model
             nm = Numerics(n=21, dt=5e-3, t_end=1.0, scheme=info.name)

@@ -15,12 +15,15 @@ Layout of a run file (see docs/conventions.md):
 
 Records are buffered in memory and flushed to disk at every checkpoint, so memory stays bounded whatever
 ``t_end`` is, and a run that is killed keeps everything up to its last checkpoint; :func:`open_run`
-reads it (attributes ``partial``, ``t_reached``, status ``interrupted``). The file guarantees (one writer
+reads it (attributes ``partial``, ``t_reached``, status ``interrupted``). A run whose records stay under
+:data:`KEEP_LIMIT_BYTES` also keeps a copy in memory and writes its final file from it (the same file
+as merging its parts gives, without reading them back). The file guarantees (one writer
 per run, nothing replaced unless asked, what resume does) are in docs/simulator.md, "Files".
 """
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -284,7 +287,9 @@ class NetCDFWriter(_Writer):
     HDF5 files that are being modified when a process is killed can be left unreadable; parts never
     are, so a killed run keeps everything up to its last part, and :func:`open_run` reads the parts of
     a run that never finished. At the end the parts are merged (streaming, one part in memory at a time)
-    into the netCDF file ``<name>`` (again via a temporary file and a rename) and removed.
+    into the netCDF file ``<name>`` (again via a temporary file and a rename) and removed — or, while
+    the run is smaller than :data:`KEEP_LIMIT_BYTES`, the same file is written from the copy of the
+    parts' content kept in memory (and the last records, which then need no part of their own).
 
     ``mode="a"`` continues a run for :func:`~elastoquincke.simulation.resume`: the content of its
     merged file (if any) becomes part 0 of a new set of parts.
@@ -330,6 +335,11 @@ class NetCDFWriter(_Writer):
             raise ValueError(f"mode must be 'w' or 'a', got {mode!r}")
         self.attrs["status"] = "running"
         self._last_part = -np.inf
+        # what the parts of this run hold, also kept in memory while it is small (and every part was
+        # written here: not a continued run), so that finish() writes the file without reading them back
+        self._kept: list[dict[str, Any]] | None = [] if mode == "w" else None
+        self._kept_bytes = 0
+        self._kept_state = None
 
     def checkpoint(self, state, *, force: bool = False) -> None:
         """Write a part (records so far + the exact state) if ``checkpoint_every`` seconds have passed."""
@@ -338,7 +348,8 @@ class NetCDFWriter(_Writer):
             self._write_part(state)
             self._last_part = now
 
-    def _write_part(self, state) -> None:
+    def _take_piece(self, state) -> dict[str, Any]:
+        """The records and shapes buffered since the last part, up to ``state`` (as a part holds them)."""
         # keep only what is not later than the checkpointed state (a run interrupted between
         # appending a record and updating its state must not write records the state has not reached)
         data = self.series.take()
@@ -347,26 +358,78 @@ class NetCDFWriter(_Writer):
         shape_t = np.array([self.shape_t[i] for i in keep], dtype=float)
         shapes = np.array([self.shapes[i] for i in keep], dtype=float)
         self.shape_t, self.shapes = [], []
-        _write_raw_part(self.parts / _part_name(self.n_parts), self.names, data, shape_t, shapes,
-                        self.s, self.attrs, state)
+        piece: dict[str, Any] = {"names": list(self.names), "series": data.reshape(-1, len(self.names))}
+        if self.s is not None:
+            piece.update(s=self.s, shape_t=shape_t.reshape(-1),
+                         shapes=shapes.reshape(-1, *_shape_dims(self.attrs, self.s)))
+        return piece
+
+    def _write_part(self, state) -> None:
+        piece = self._take_piece(state)
+        self._save_piece(piece, state)
+        self._keep(piece, state)
+
+    def _save_piece(self, piece: dict[str, Any], state) -> None:
+        _write_raw_part(self.parts / _part_name(self.n_parts), self.names, piece["series"],
+                        piece.get("shape_t"), piece.get("shapes"), self.s, self.attrs, state)
         self.n_parts += 1
 
-    def finish(self, status: str, message: str, state=None) -> list[dict[str, Any]] | None:
-        """Write the last part, then merge all parts into the final file.
+    def _keep(self, piece: dict[str, Any], state) -> bool:
+        """Keep a piece in memory (with the attributes and state its part holds) while the run's pieces
+        stay under :data:`KEEP_LIMIT_BYTES`; False (and nothing kept any more) beyond."""
+        if self._kept is None:
+            return False
+        self._kept_bytes += sum(piece[k].nbytes for k in ("series", "shape_t", "shapes") if k in piece)
+        if self._kept_bytes > KEEP_LIMIT_BYTES:
+            self._kept = self._kept_state = None
+            return False
+        # a part's attributes as they read back from it: HDF5 lists them by name
+        piece["attrs"] = {k: self.attrs[k] for k in sorted(self.attrs)}
+        self._kept.append(piece)
+        self._kept_state = state.copy()
+        return True
 
-        Returns the content of the parts (read before they are merged, which saves reading the final
-        file back) when the run is small, else None; ``_dataset_from_parts(pieces)`` with
-        :attr:`attrs` makes the Dataset of it (importing xarray only then).
+    def finish(self, status: str, message: str, state=None) -> list[dict[str, Any]] | None:
+        """Write the final file: from memory when the whole run is kept there, else by merging its parts.
+
+        Returns the content of the parts (without reading the final file back) when the run is small,
+        else None; ``_dataset_from_parts(pieces)`` with :attr:`attrs` makes the Dataset of it (importing
+        xarray only then). The file is the same either way (variables, attributes, values, layout):
+        what :func:`merge_parts` would make of the parts that the run would have written.
         """
+        import shutil
+
         self.attrs.update(status=status, message=message)
+        unsaved = None  # the last piece, when it is in memory only
         if state is not None and (self.series.rows or self.shapes or self.n_parts == 0):
-            self._write_part(state)
+            piece = self._take_piece(state)
+            if self._keep(piece, state):
+                unsaved = piece
+            else:  # too large for memory (or a continued run): a last part, merged below
+                self._save_piece(piece, state)
+        if self._kept:  # every piece of the run is in memory: one file, no parts read back
+            pieces = self._kept
+            try:
+                _write_run_file(self.path, pieces[-1]["names"], pieces, self.s,
+                                {**pieces[-1]["attrs"], **self.attrs}, self._kept_state)
+            except BaseException:  # e.g. a full disk or a second Ctrl-C: keep the end as a part if possible
+                if unsaved is not None:
+                    with contextlib.suppress(Exception):
+                        self._save_piece(unsaved, state)
+                raise
+            shutil.rmtree(self.parts)
+            return pieces
         files = _part_files(self.parts)
         pieces = None
         if sum(fp.stat().st_size for fp in files) < LOAD_LIMIT_BYTES:
             pieces = [_read_raw_part(fp) for fp in files]
         merge_parts(self.parts, self.path, attrs=self.attrs)
         return pieces
+
+
+#: A run whose records and shapes stay under this size is also kept in memory while it goes: its final
+#: file is then written from memory at the end instead of reading its parts back (the same file).
+KEEP_LIMIT_BYTES = 32 * 2**20
 
 
 def parts_dir(path: str | Path) -> Path:
@@ -462,9 +525,13 @@ def _netcdf_to_part(path: Path, part: Path) -> None:
     _write_raw_part(part, names, data, shape_t, shapes, s, attrs, state)
 
 
-def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None, n_filaments: int = 1) -> None:
+def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None, n_filaments: int = 1,
+                      data: dict[str, np.ndarray] | None = None) -> None:
+    """Create the dimensions and variables of a run file; ``data``: the values of some variables (all of
+    them at once; the others are written afterwards)."""
     import h5py
 
+    data = data or {}
     comps = _components(model)
     dims: dict[str, int] = {"t": n_t}
     if s is not None:
@@ -473,20 +540,22 @@ def _netcdf_variables(out, names, n_t, s, n_sh, model: str | None = None, n_fila
             dims["filament"] = n_filaments
     out.dimensions = dims
     for k in names:
-        out.create_variable(k, ("t",), float, chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k, model))
+        out.create_variable(k, ("t",), float, data=data.get(k),
+                            chunks=(min(max(n_t, 1), 65536),)).attrs.update(_meta(k, model))
     if s is not None:
-        out.create_variable("t_shape", ("t_shape",), float).attrs.update(_meta("t_shape"))
+        out.create_variable("t_shape", ("t_shape",), float, data=data.get("t_shape")).attrs.update(
+            _meta("t_shape"))
         out.create_variable("s", ("s",), float, data=s).attrs.update(_meta("s"))
         v = out.create_variable("component", ("component",), dtype=h5py.string_dtype())
         v[:] = np.array(comps, dtype=object)
         if n_filaments > 1:  # the model "multi3d": r(t_shape, filament, s, component)
             out.create_variable("filament", ("filament",), np.int64,
                                 data=np.arange(1, n_filaments + 1)).attrs.update(_meta("filament"))
-            out.create_variable("r", ("t_shape", "filament", "s", "component"), float,
+            out.create_variable("r", ("t_shape", "filament", "s", "component"), float, data=data.get("r"),
                                 chunks=(max(1, min(n_sh, 64)), n_filaments, s.size, len(comps))
                                 ).attrs.update(_meta("r", model))
             return
-        out.create_variable("r", ("t_shape", "s", "component"), float,
+        out.create_variable("r", ("t_shape", "s", "component"), float, data=data.get("r"),
                             chunks=(max(1, min(n_sh, 64)), s.size, len(comps))).attrs.update(_meta("r"))
 
 
@@ -497,7 +566,6 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
     """
     import shutil
 
-    import h5netcdf
     import h5py
 
     files = _part_files(parts)
@@ -511,29 +579,51 @@ def merge_parts(parts: Path, path: Path, *, attrs: dict[str, Any] | None = None)
             names = __import__("json").loads(f["series"].attrs["names"])
             s = np.array(f["s"]) if "s" in f else None
             base_attrs = _attrs_dict(f)
-    all_attrs = {**base_attrs, **(attrs or {})}
-    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as out:
-        _netcdf_variables(out, names, n_t, s, n_sh, str(all_attrs.get("model", "full")),
-                          n_filaments_of(all_attrs))
-        i = j = 0
-        for fp in files:
-            part = _read_raw_part(fp)
-            m = part["series"].shape[0]
-            for col, k in enumerate(names):
-                out.variables[k][i : i + m] = part["series"][:, col]
-            i += m
-            if s is not None:
-                q = part["shape_t"].size
-                out.variables["t_shape"][j : j + q] = part["shape_t"]
-                out.variables["r"][j : j + q] = part["shapes"]
-                j += q
-        with h5py.File(files[-1], "r") as f:
-            state = _state_from_h5(f["checkpoint"])
-        save_state(out.create_group("checkpoint"), state)
-        for key, val in {**base_attrs, **(attrs or {})}.items():
-            out.attrs[key] = val
+    with h5py.File(files[-1], "r") as f:
+        state = _state_from_h5(f["checkpoint"])
+    _write_run_file(path, names, (_read_raw_part(fp) for fp in files), s, {**base_attrs, **(attrs or {})},
+                    state, n_t=n_t, n_sh=n_sh)
     shutil.rmtree(parts)
     return path
+
+
+def _write_run_file(path: Path, names, pieces, s, attrs: dict[str, Any], state, *, n_t: int | None = None,
+                    n_sh: int | None = None) -> None:
+    """Write a run file (atomically): the one writer of a run's netCDF file.
+
+    ``pieces``: the run's records and shapes in order, as its parts hold them (:func:`_read_raw_part`):
+    a list (all in memory: each variable is created with its values), or an iterator with the numbers
+    of records ``n_t`` and shapes ``n_sh`` (streamed, one piece in memory at a time); ``attrs``: the
+    global attributes, in the order given; ``state``: the checkpoint.
+    """
+    import h5netcdf
+
+    model, n_fil = str(attrs.get("model", "full")), n_filaments_of(attrs)
+    with atomic_path(path) as tmp, h5netcdf.File(tmp, "w") as out:
+        if n_t is None:  # everything at hand
+            series = np.concatenate([p["series"] for p in pieces], axis=0)
+            data = {k: series[:, col] for col, k in enumerate(names)}
+            if s is not None:
+                data.update(t_shape=np.concatenate([p["shape_t"] for p in pieces]),
+                            r=np.concatenate([p["shapes"] for p in pieces], axis=0))
+            _netcdf_variables(out, names, series.shape[0], s, data["t_shape"].size if s is not None else 0,
+                              model, n_fil, data)
+        else:
+            _netcdf_variables(out, names, n_t, s, n_sh, model, n_fil)
+            i = j = 0
+            for part in pieces:
+                m = part["series"].shape[0]
+                for col, k in enumerate(names):
+                    out.variables[k][i : i + m] = part["series"][:, col]
+                i += m
+                if s is not None:
+                    q = part["shape_t"].size
+                    out.variables["t_shape"][j : j + q] = part["shape_t"]
+                    out.variables["r"][j : j + q] = part["shapes"]
+                    j += q
+        save_state(out.create_group("checkpoint"), state)
+        for key, val in attrs.items():
+            out.attrs[key] = val
 
 
 _STATE_SCALARS = ("t", "step", "theta", "theta_prev", "P_Q", "P_3", "omega", "theta_check")

@@ -21,7 +21,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -197,8 +196,8 @@ class Params:
     hydrodynamics
         ``"local"`` (default, the paper: local slender-body drag on the filament, isolated-sphere drags)
         or ``"rpy"``: the Rotne–Prager–Yamakawa blob model of :mod:`elastoquincke.physics.hydro` (the
-        filament's nonlocal self-interaction and the two-way sphere–filament coupling; planar model,
-        scheme ``"paper"``; ``docs/hydrodynamics.md``).
+        filament's nonlocal self-interaction and the two-way sphere–filament coupling; planar model with
+        schemes ``"bdf2"`` and ``"paper"``, 3D model with ``"paper"``; ``docs/hydrodynamics.md``).
     """
 
     E: float
@@ -563,6 +562,8 @@ def _build(cls, values: dict[str, Any], where: str):
 
 def read_toml_sections(path: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
     """The ``[params]`` and ``[numerics]`` tables of a TOML file (unknown sections are an error)."""
+    import tomllib  # here: a run from command-line flags never reads TOML
+
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())

@@ -46,7 +46,8 @@ A seed that cannot be computed (no sign change, no spinning state, a failed solv
 blind, with a note. ``seed=False`` is the blind search of earlier versions; a mapping
 ``{"mu_cri1": value, "mu_cri2": value}`` gives the seeds. With interactions
 (``base["hydrodynamics"] = "rpy"``) μ̄_cri1 is seeded by the interacting stepper's own onset at the
-runs' Δt (:func:`elastoquincke.stability.interactions.critical_mu1` on min(N, 41) points) and μ̄_cri2
+runs' Δt (:func:`elastoquincke.stability.interactions.critical_mu1` on min(N, 41) points; for bdf2
+runs the continuous-time onset) and μ̄_cri2
 is searched unseeded (the spinning branch is the local model's); the sources say so.
 
 Stop when decided (``stop="decided"``, the default of both functions): every run of the search ends
@@ -528,9 +529,10 @@ def _interacting_seeds(base: Mapping[str, Any], which: Sequence[str], kw: Mappin
                        ) -> tuple[dict[str, float], dict[str, str]]:
     """Seeds with interactions (``hydrodynamics != "local"``): μ̄_cri1 where the leading eigenvalue of
     the interacting stepper's linearised step has |λ| = 1 at the runs' Δt (the simulator's own onset,
-    :func:`elastoquincke.stability.interactions.critical_mu1`, ``mu_sim_dt``) on min(N, 41) points;
-    μ̄_cri2 is searched unseeded (the spinning branch of :mod:`.stability.spinning` is the local
-    model's)."""
+    :func:`elastoquincke.stability.interactions.critical_mu1`, ``mu_sim_dt``) on min(N, 41) points
+    for runs of the paper scheme, and the continuous-time onset (``mu_dt`` at Δt = 5e-3) for the
+    second-order bdf2 (``numerics/hydro_bdf2.py``, the default scheme); μ̄_cri2 is searched
+    unseeded (the spinning branch of :mod:`.stability.spinning` is the local model's)."""
     values: dict[str, float] = {}
     sources: dict[str, str] = {}
     if "mu_cri2" in which:
@@ -541,17 +543,23 @@ def _interacting_seeds(base: Mapping[str, Any], which: Sequence[str], kw: Mappin
     from .stability.interactions import critical_mu1
 
     n = min(int(base.get("n", 201)), INTERACTING_SEED_N)
-    dt = float(base.get("dt") or 5e-3)
+    # the paper scheme's runs: their own onset at their Δt; a second-order scheme's (bdf2, Δt ≤ 0.05):
+    # the continuous-time onset, the root of Re σ_BE of the step map at Δt = 5e-3 (within 1.2e-3 of its
+    # Δt → 0 limit, docs/hydrodynamics.md)
+    paper = str(base.get("scheme") or "bdf2") == "paper"
+    dt = float(base.get("dt") or 5e-3) if paper else 5e-3
     info: dict[str, Any] = {}
     try:
-        critical_mu1(float(base["E"]), float(base["alpha"]), n, dt, extrapolate=False, info=info, **kw)
+        critical_mu1(float(base["E"]), float(base["alpha"]), n, dt, extrapolate=False, simulator_onset=paper,
+                     info=info, **kw)
     except (RuntimeError, ValueError, np.linalg.LinAlgError) as exc:
         sources["mu_cri1"] = f"exact stability with interactions failed: {exc}"
         return values, sources
-    mu = float(info.get("mu_sim_dt", math.nan))
+    mu = float(info.get("mu_sim_dt" if paper else "mu_dt", math.nan))
     if math.isfinite(mu):
         values["mu_cri1"] = mu
-        sources["mu_cri1"] = (f"exact stability with interactions: |lambda| = 1 of the interacting step map "
+        what = "|lambda| = 1" if paper else "Re sigma_BE = 0 (the continuous-time onset)"
+        sources["mu_cri1"] = (f"exact stability with interactions: {what} of the interacting step map "
                               f"(N = {n}, dt = {dt:g})")
     else:
         sources["mu_cri1"] = "exact stability with interactions: no crossing bracketed, searched unseeded"

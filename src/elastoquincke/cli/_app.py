@@ -13,10 +13,12 @@ Matplotlib's backend is chosen here, not on import of the library: a command tha
 
 from __future__ import annotations
 
+import gc
 import importlib
 import json
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
 import click
@@ -114,6 +116,31 @@ def summary(cmd: click.Command) -> str:
 class _App(Group):
     """The top-level group: commands are listed from :data:`COMMANDS` and imported on demand."""
 
+    def main(self, *args: Any, **kwargs: Any) -> Any:
+        """click's entry point. When it runs as the program itself (:func:`_is_the_program`), Python's
+        cyclic garbage collector is tuned for a process that imports much and then ends (issue 12.1):
+
+        * while it goes, a young generation of :data:`GC_YOUNG_THRESHOLD` objects instead of 700, so
+          that the ~2·10⁵ objects that importing numba and setting up its CPU target allocate are not
+          walked ~250 times (and everything twice: ≈ 0.1 s of CPU before the first step of a `run`);
+        * when the command is done, what is left is frozen (``gc.freeze()``) for the interpreter's
+          exit, whose last collections would otherwise walk it all once more (≈ 0.15 s) only for the
+          process to end: its memory goes back to the system either way.
+
+        Nothing is skipped that a command needs: garbage is still collected while it runs, its files are
+        written and closed, ``atexit`` handlers (logging, multiprocessing) run at the exit. A ``main``
+        called from Python (tests, ``CliRunner``, a notebook) leaves the collector as it is.
+        """
+        program = kwargs.get("standalone_mode", True) and _is_the_program(self)
+        if program:
+            young, *older = gc.get_threshold()
+            gc.set_threshold(max(young, GC_YOUNG_THRESHOLD), *older)
+        try:
+            return super().main(*args, **kwargs)
+        finally:
+            if program:
+                gc.freeze()
+
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(set(COMMANDS) | set(self.commands))
 
@@ -133,6 +160,20 @@ class _App(Group):
         if rows:
             with formatter.section("Commands"):
                 formatter.write_dl(rows)
+
+
+#: Young-generation threshold of the garbage collector in the program's process (Python's default: 700).
+GC_YOUNG_THRESHOLD = 10_000
+
+
+def _is_the_program(app: click.Command) -> bool:
+    """Whether this process is ``elastoquincke`` itself: the console script (its ``__main__`` calls
+    this ``main``) or ``python -m elastoquincke`` / ``python -m elastoquincke.cli``."""
+    top = sys.modules.get("__main__")
+    spec = getattr(top, "__spec__", None)
+    if spec is not None:
+        return spec.name in ("elastoquincke.__main__", "elastoquincke.cli.__main__")
+    return getattr(top, "main", None) is app and Path(sys.argv[0]).stem == "elastoquincke"
 
 
 @click.group(cls=_App, context_settings={"help_option_names": ["-h", "--help"]})

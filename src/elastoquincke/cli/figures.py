@@ -13,7 +13,7 @@ from ..params import ParameterError
 from ._app import echo_json, main, use_file_backend
 from ._options import OutDir, apply, runner_options
 
-_FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16", "3d")
+_FIGURES = ("3", "4", "5", "6", "7", "8", "9", "13", "14", "16", "3d", "hydro")
 
 _FIGURE_OPTIONS = [
     click.option("--fast", is_flag=True, help="coarse version in seconds (small N, short runs, few points)"),
@@ -47,12 +47,13 @@ def _runner(fast, workers, scheduler, scheduler_file):
 @_common
 @click.option("--hydrodynamics", type=click.Choice(["local", "rpy"]), default="local", show_default=True,
               help="figure 7 only: local (the paper) or rpy (hydrodynamic interactions, RPY blobs); rpy "
-                   "forces the paper scheme, the only one with interactions, at dt <= 5e-3, and writes "
-                   "fig7-rpy.png")
+                   "runs the paper scheme at dt <= 5e-3, as the paper's figure does, and writes fig7-rpy.png "
+                   "(figure hydro compares both models)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object (path, numbers, notes, time)")
 def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progress, hydrodynamics, as_json):
     """Regenerate paper figure NUMBER from cached runs (computing the missing ones); NUMBER 3d is the
-    figure of the three-dimensional model (beyond the paper).
+    figure of the three-dimensional model, hydro the paper's numbers with and without hydrodynamic
+    interactions (both beyond the paper).
 
     Example: elastoquincke figure 6 --out figures/   (add --fast for a coarse version in seconds)
     """
@@ -91,7 +92,8 @@ def figure(number, out, fast, cache, workers, scheduler, scheduler_file, progres
     required=True,
     help="directory for the figures and index.html (created if missing)",
 )
-@click.option("--only", default=None, metavar="3,6,…", help="only these figures (3d: the 3D model)")
+@click.option("--only", default=None, metavar="3,6,…",
+              help="only these figures (3d: the 3D model, hydro: interactions)")
 @_common
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object when done")
 def reproduce(out, only, fast, cache, workers, scheduler, scheduler_file, progress, as_json):

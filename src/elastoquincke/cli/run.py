@@ -52,7 +52,7 @@ _PARAM_FLAGS = [
                  help="planar (default, the paper) or 3d (unconstrained; --scheme bdf2 or paper)"),
     click.option("--hydrodynamics", type=click.Choice(HYDRODYNAMICS), default=None,
                  help="local (default, the paper's resistive-force drag) or rpy (interactions; "
-                 "planar, --scheme paper)"),
+                 "--scheme bdf2 or paper)"),
     click.option("--axial-drag/--no-axial-drag", "axial_drag", default=None,
                  help="3d: add the filament's rotational drag about its axis (default off: no twist)"),
     click.option("--clamp-angle", "clamp_angle", type=FINITE,

@@ -31,7 +31,7 @@ _AXES = [
     ("--theta0", "theta0", "initial orientation angle θ₀ (default 0)"),
     ("--scheme", "scheme", "time scheme: bdf2 (default) or paper"),
     ("--hydrodynamics", "hydrodynamics", "hydrodynamic interactions: local (default, the paper) or rpy "
-     "(RPY blobs, planar; implemented for the paper scheme only, which is then the default scheme)"),
+     "(RPY blobs; planar: schemes bdf2 and paper; 3d: the paper scheme, then the default scheme)"),
     ("--max-inextensibility-error", "max_inextensibility_error", "blow-up threshold (default 0.05)"),
     ("--stop", "stop", "t_end (default) or decided: end each run once its regime is decided"),
     ("--method", "method", "minimal model: solve_ivp method (default DOP853)"),
@@ -105,9 +105,13 @@ def axes_from_flags(flags: dict, *, single: tuple[str, ...] = ()) -> dict:
 
 
 def hydrodynamics_scheme(axes: dict, base: dict, model: str = "full") -> None:
-    """With ``--hydrodynamics rpy`` and no scheme given (flag or config), the scheme is ``paper``,
-    the only one with interactions (:mod:`elastoquincke.numerics.hydro_stepper`); an explicit other
-    scheme, the minimal model or ``motion="3d"`` is refused later by the sweep's compatibility check
+    """With ``--hydrodynamics rpy`` and no scheme given (flag or config), the scheme is the package's
+    default in the plane (bdf2, :mod:`elastoquincke.numerics.hydro_bdf2`; the paper scheme has
+    interactions too, :mod:`elastoquincke.numerics.hydro_stepper`) and ``paper`` when the sweep has
+    ``motion="3d"`` (the 3D scheme the sweeps with interactions were first run with, kept so that their
+    cached points stay valid; bdf2 has one too, :mod:`elastoquincke.numerics.hydro_bdf2_3d`, given
+    ``--scheme bdf2``); a scheme without an interacting stepper or
+    the minimal model is refused later by the sweep's compatibility check
     (:func:`elastoquincke.sweep.run_sweep`) or here, with one line."""
     hyd = list(axes.get("hydrodynamics", [])) + ([base["hydrodynamics"]] if "hydrodynamics" in base else [])
     if not any(h != "local" for h in hyd):
@@ -115,7 +119,8 @@ def hydrodynamics_scheme(axes: dict, base: dict, model: str = "full") -> None:
     if model == "minimal":
         raise ParameterError("--hydrodynamics is an option of the full model (sphere + filament), "
                              "not of --model minimal")
-    if "scheme" not in axes and "scheme" not in base:
+    motions = list(axes.get("motion", [])) + ([base["motion"]] if "motion" in base else [])
+    if "scheme" not in axes and "scheme" not in base and "3d" in motions:
         base["scheme"] = "paper"
 
 

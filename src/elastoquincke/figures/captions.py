@@ -6,12 +6,13 @@ from __future__ import annotations
 import dataclasses
 
 __all__ = ["FIGURES", "EXTRA_FIGURES", "ALL_FIGURES", "CAPTIONS", "EXTRA_CAPTIONS", "THREE_D_TEXT",
-           "PAPER_NUMBERS", "Number"]
+           "HYDRO_TEXT", "PAPER_NUMBERS", "Number"]
 
 #: The paper's figures this package regenerates.
 FIGURES = (3, 4, 5, 6, 7, 8, 9, 13, 14, 16)
-#: Figures beyond the paper (named, not numbered): ``"3d"``, the three-dimensional model (issue 13).
-EXTRA_FIGURES = ("3d",)
+#: Figures beyond the paper (named, not numbered): ``"3d"``, the three-dimensional model (issue 13);
+#: ``"hydro"``, the paper's numbers with and without hydrodynamic interactions (issue 14).
+EXTRA_FIGURES = ("3d", "hydro")
 #: Every figure ``reproduce`` draws, the paper's first.
 ALL_FIGURES = FIGURES + EXTRA_FIGURES
 
@@ -111,6 +112,18 @@ EXTRA_CAPTIONS: dict[str, str] = {
     "(Fig. 7b). (d), (e) One transient run, Ē = 1.5, μ̄ = 1000: filament shapes in 3D, and |Ω|, its "
     "in-plane and out-of-plane parts and the tilt of the filament from E, with the largest Lyapunov "
     "exponent.",
+    "hydro": "The paper's model (local resistive-force drag, no hydrodynamic interactions; blue) beside the "
+    "RPY interaction model (Params(hydrodynamics=\"rpy\"): the filament's own nonlocal hydrodynamics and the "
+    "two-way sphere–filament coupling; red), Ē = 1.5, α = 0.3, both with the paper's scheme at Δt = 5×10⁻³ "
+    "on N = 101 points (the interacting step costs 1.3 ms at N = 101 and 5 ms at N = 201, against 0.016 and "
+    "0.026 ms for the local one: hence N = 101, not the paper's 201; the two models at equal N). "
+    "(a) The rigid-rod threshold Ē_cri^rod(α) of Appendix C: closed form without interactions, the blob "
+    "model's force-free rotational resistance of the sphere + straight rod (201 blobs) with them; crosses: "
+    "the paper's table. (b) Ω amplitude of the end state against μ̄ (undulating: triangles; steady "
+    "spinning, |Ω|: diamonds) from runs that stop when decided (t ≤ 2000), with μ̄_cri1 from the exact "
+    "linear stability of each discretised model (dashed) and the μ̄_cri2 bracket from a short bisection of "
+    "runs (shaded). (c) The swimming speed 𝒰 over the oscillating range (Fig. 7b) and its optimum "
+    "(μ̄_opt, 𝒰_opt) (stars).",
 }
 
 #: The text of the reproduce page's section on the three-dimensional model (numbers from
@@ -131,4 +144,24 @@ THREE_D_TEXT = (
     "the onset the object is bistable (rest along E, or the axial spin beyond a critical tilt θ_c = 26° "
     "at Ē = 1.5). The largest Lyapunov exponent of a run that leaves the plane is ≈ 0 once settled: not "
     "chaotic."
+)
+
+#: The text of the reproduce page's section on hydrodynamic interactions (numbers from
+#: docs/hydrodynamics.md; HTML-escaped when written).
+HYDRO_TEXT = (
+    "The paper ignores the hydrodynamic interactions between the particle and the filament and along the "
+    "filament (§2: the filament feels local resistive-force drag only) and warns that near μ̄_cri2 the "
+    "filament bends so far that they “can be reasonably strong” (§3.3). The interacting model "
+    "(Params(hydrodynamics=\"rpy\"), docs/hydrodynamics.md) adds both with Rotne–Prager–Yamakawa blobs: the "
+    "filament's own nonlocal drag and the two-way coupling of sphere and filament; with the interaction "
+    "terms switched off it is the paper's model to round-off. The table sets the paper's numbers side by "
+    "side, each computed here with and without the interactions at the same N, Δt and scheme (the "
+    "thresholds move with N by as much as the interactions move them, so only the shift at equal N is "
+    "meaningful). What holds at N = 51 and 101 (docs/hydrodynamics.md): the oscillating window moves to "
+    "lower μ̄ as a whole, by ≈ 15 % at μ̄_cri1 and 11–13 % at μ̄_cri2; the oscillation at a given μ̄ is "
+    "larger (the filament bends further); the best swimming speed falls by a factor 2.5–3 and μ̄_opt moves "
+    "with the window. The rigid-rod threshold changes by −4 … +4.5 % over the α of Appendix C. The "
+    "swimming speeds with interactions are still uncertain by perhaps 15–20 % at N = 101 (they move "
+    "25–57 % from N = 51 to 101), the shift of the window and the drop of the swimming are the robust "
+    "statements."
 )

@@ -8,7 +8,9 @@ same formulas as :func:`elastoquincke.physics._hydro_kernels.rpy_tt_matrix`), an
 symmetric in (i, k), uses it for both rows i and k; each block multiplies the few nonzeros of rows k
 (and i) of the banded force-density map f. The cost is O(N²) with a small constant and no O(N²)
 temporary. The NumPy product in ``HydroPaperStepper.add_interactions(..., compiled=False)`` is the
-reference: the two agree to round-off (tests/test_hydro_stepper.py).
+reference: the two agree to round-off (tests/test_hydro_stepper.py). The RPY scalars, the pair block
+and :func:`rows_times_force` are the shared ones of :mod:`._hydro_pair_kernels` (numba's on-disk cache
+of this module does not track them: if they change, delete this module's cache files).
 """
 
 from __future__ import annotations
@@ -17,23 +19,10 @@ import math
 
 import numpy as np
 
+from ._hydro_pair_kernels import pair_block_2d, rows_times_force, rpy_constants, rt_h, tt_fg, unit_2d
 from ._jit import njit
 
-
-@njit
-def _tt_fg(r, p, q, c6, c8):
-    """(f, g) of the translation–translation RPY block f I + g r̂r̂ of blobs of radii p, q at distance r
-    (far, overlapping and engulfed cases; c6 = 1/(6πμ), c8 = 1/(8πμ))."""
-    big = max(p, q)
-    small = min(p, q)
-    if r > p + q:
-        s2 = p * p + q * q
-        return c8 * (1.0 + s2 / (3.0 * r * r)) / r, c8 * (1.0 - s2 / (r * r)) / r
-    if r <= big - small:
-        return c6 / big, 0.0
-    pref = c6 / (p * q * 32.0 * r**3)
-    return (pref * (16.0 * r**3 * (p + q) - ((p - q) ** 2 + 3.0 * r * r) ** 2),
-            pref * 3.0 * ((p - q) ** 2 - r * r) ** 2)
+__all__ = ["add_filament_rows", "sphere_rows", "rows_times_force"]  # rows_times_force: shared
 
 
 @njit
@@ -58,9 +47,7 @@ def add_filament_rows(a, row0, col0, factor, y, af, mu, w, loc, indptr, indices,
     ``data``) the CSR arrays of the (N, N) force-density map f (acting on each component alike).
     """
     n = y.shape[0]
-    c6 = 1.0 / (6.0 * math.pi * mu)
-    c8 = 1.0 / (8.0 * math.pi * mu)
-    f0, _ = _tt_fg(0.0, af, af, c6, c8)
+    c6, c8, f0 = rpy_constants(mu, af)
     for i in range(i0, i1):  # the diagonal block: M_ii w_i − 𝓛_i (g = 0 for r = 0)
         row = row0 + 2 * (i - i0)
         _scatter(a, row, col0, factor, f0 * w[i] - loc[i, 0, 0], -loc[i, 0, 1], -loc[i, 1, 0],
@@ -71,19 +58,7 @@ def add_filament_rows(a, row0, col0, factor, y, af, mu, w, loc, indptr, indices,
             k_in = i0 <= k < i1
             if not (i_in or k_in):
                 continue
-            d0 = y[i, 0] - y[k, 0]
-            d1 = y[i, 1] - y[k, 1]
-            r = math.sqrt(d0 * d0 + d1 * d1)
-            f, g = _tt_fg(r, af, af, c6, c8)
-            if r > 0.0:
-                e0 = d0 / r
-                e1 = d1 / r
-            else:
-                e0 = 0.0
-                e1 = 0.0
-            m00 = f + g * e0 * e0
-            m01 = g * e0 * e1
-            m11 = f + g * e1 * e1
+            m00, m01, m11 = pair_block_2d(y, i, k, af, c6, c8)
             if i_in:  # row i, the force at node k
                 _scatter(a, row0 + 2 * (i - i0), col0, factor, m00 * w[k], m01 * w[k], m01 * w[k],
                          m11 * w[k], indptr, indices, data, k)
@@ -91,21 +66,6 @@ def add_filament_rows(a, row0, col0, factor, y, af, mu, w, loc, indptr, indices,
                 _scatter(a, row0 + 2 * (k - i0), col0, factor, m00 * w[i], m01 * w[i], m01 * w[i],
                          m11 * w[i], indptr, indices, data, i)
     return a
-
-
-
-@njit
-def _rt_h(r, p, q, c8):
-    """h(r) with Ω_i = h F_j × r̂_ij for a force F_j on blob j, p = a_i, q = a_j (Zuk et al. 2014, μ^rt;
-    the formulas of :func:`elastoquincke.physics.hydro._scalar_rt`)."""
-    if r > p + q:
-        return c8 / (r * r)
-    if r > abs(p - q):
-        return ((p - q + r) ** 2 * (q * q + 2.0 * q * (p + r) - 3.0 * (p - r) ** 2)
-                * c8 / (2.0 * p**3 * q * 8.0 * r * r))
-    if r <= p - q and r > 0.0:
-        return r * c8 / p**3
-    return 0.0
 
 
 @njit
@@ -118,37 +78,14 @@ def sphere_rows(xp, alpha, y, af, mu):
     c8 = 1.0 / (8.0 * math.pi * mu)
     out = np.empty((3, 2 * n))
     for j in range(n):
-        d0 = xp[0] - y[j, 0]  # x_p − r_j
-        d1 = xp[1] - y[j, 1]
-        r = math.sqrt(d0 * d0 + d1 * d1)
-        f, g = _tt_fg(r, alpha, af, c6, c8)
-        if r > 0.0:
-            e0 = d0 / r
-            e1 = d1 / r
-        else:
-            e0 = 0.0
-            e1 = 0.0
+        r, e0, e1 = unit_2d(xp[0] - y[j, 0], xp[1] - y[j, 1])  # x_p − r_j
+        f, g = tt_fg(r, alpha, af, c6, c8)
         out[0, 2 * j] = f + g * e0 * e0
         out[0, 2 * j + 1] = g * e0 * e1
         out[1, 2 * j] = g * e1 * e0
         out[1, 2 * j + 1] = f + g * e1 * e1
-        h = _rt_h(r, alpha, af, c8)  # Ω_x = h (F × r̂)_x = h (F_y e_z − F_z e_y)
+        h = rt_h(r, alpha, af, c8)  # Ω_x = h (F × r̂)_x = h (F_y e_z − F_z e_y)
         out[2, 2 * j] = h * e1
         out[2, 2 * j + 1] = -h * e0
     return out
 
-
-@njit
-def rows_times_force(rows, w, indptr, indices, data):
-    """``rows`` (q, 2N) · W · f as a map of r^{k+1}: out[p, 2j + b] = Σ_k rows[p, 2k + b] w_k f[k, j]."""
-    q = rows.shape[0]
-    n = w.shape[0]
-    out = np.zeros((q, 2 * n))
-    for k in range(n):
-        for m in range(indptr[k], indptr[k + 1]):
-            j = indices[m]
-            v = w[k] * data[m]
-            for p in range(q):
-                out[p, 2 * j] += rows[p, 2 * k] * v
-                out[p, 2 * j + 1] += rows[p, 2 * k + 1] * v
-    return out

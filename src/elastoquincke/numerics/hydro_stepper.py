@@ -58,27 +58,14 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.linalg import lu_factor, lu_solve
 
-from ..params import Numerics, ParameterError, Params
-from ..physics.hydro import (
-    FILAMENT_MODELS,
-    filament_blob_radius,
-    grand_mobility,
-    rpy_rotation_translation,
-    rpy_translation,
-    viscosity,
-)
+from ..params import Numerics, Params
+from ..physics.hydro import grand_mobility, rpy_rotation_translation, rpy_translation
+from . import _hydro_common as hc
+from ._hydro_common import trapezoid_weights
 from .paper_numpy import PaperStepper
 from .state import N_PARTICLE, State
 
-__all__ = ["HydroPaperStepper", "trapezoid_weights", "build"]
-
-
-def trapezoid_weights(n: int) -> np.ndarray:
-    """Trapezoid weights on n equispaced nodes of [0, 1]: the blob forces F_j = w_j f(s_j) of a smooth
-    force density do not alternate from node to node (Simpson's 4h/3, 2h/3 would make them)."""
-    w = np.full(n, 1.0 / (n - 1))
-    w[[0, -1]] *= 0.5
-    return w
+__all__ = ["HydroPaperStepper", "trapezoid_weights", "build"]  # trapezoid_weights: of _hydro_common
 
 
 class HydroPaperStepper(PaperStepper):
@@ -95,26 +82,14 @@ class HydroPaperStepper(PaperStepper):
 
     def __init__(self, params: Params, numerics: Numerics, *, filament: str | None = None,
                  coupling: bool | None = None):
-        if params.motion != "planar" or not params.filament:
-            raise ParameterError(f"HydroPaperStepper needs motion='planar' and filament=True, got "
-                                 f"motion={params.motion!r}, filament={params.filament!r}")
-        rpy = params.hydrodynamics == "rpy"
-        filament = ("rpy" if rpy else "local") if filament is None else filament
-        if filament not in FILAMENT_MODELS:
-            raise ParameterError(f"filament (filament hydrodynamics) must be one of "
-                                 f"{', '.join(FILAMENT_MODELS)}, got {filament!r}")
-        self.filament_model = filament
-        self.coupling = rpy if coupling is None else bool(coupling)
+        self.filament_model, self.coupling = hc.hydro_switches("HydroPaperStepper", params, filament,
+                                                               coupling, motion="planar")
         super().__init__(params, numerics)
 
     def _setup(self) -> None:
         super()._setup()
-        g, p = self.grid, self.params
-        n = g.n
-        self._weights = trapezoid_weights(n)
-        self._af = filament_blob_radius(p.eps)
-        self._radii = np.concatenate([[p.alpha], np.full(n, self._af)])
-        self._visc = viscosity(p.mu)
+        n = self.grid.n
+        hc.set_up_blobs(self)
         b = np.arange(1, n + 1)  # filament blob b = node + 1; blob 0 is the sphere
         self._ft = np.stack([3 * b + 1, 3 * b + 2], 1).ravel()  # (y, z) of every node, interleaved
         self._sp = np.array([1, 2])  # the sphere's (y, z)
@@ -123,29 +98,16 @@ class HydroPaperStepper(PaperStepper):
         self._int = slice(4, 2 * n - 4)  # their rows in node ordering (2j + a)
         # f = T_s D1 + T D2 − D4 on the union of the three stencils' patterns (CSR), so that each
         # step only forms the values (force_density)
-        d1, d2, d4 = (d.matrix() for d in (g.d1, g.d2, g.d4))
-        pattern = (abs(d1) + abs(d2) + abs(d4)).tocsr()
-        pattern.sort_indices()
-        self._f_indptr, self._f_indices = pattern.indptr, pattern.indices
-        rows = np.repeat(np.arange(n), np.diff(pattern.indptr))
-        self._f_rows = rows
-        self._f_d1, self._f_d2, self._f_d4 = (np.asarray(d[rows, pattern.indices]).ravel()
-                                              for d in (d1, d2, d4))
-        # dense_matrix: where each entry of the banded LAPACK storage goes
-        m, ku = self.n_unknowns, self.ku
-        nd = self.kl + ku + 1 + self.kl  # the rows solve_banded's storage may have (kl extra)
-        dd, cc = np.meshgrid(np.arange(nd), np.arange(m), indexing="ij")
-        rr = cc + dd - ku
-        self._band_ok = (rr >= 0) & (rr < m)
-        self._band_flat = (rr * m + cc)[self._band_ok]
+        (self._f_indptr, self._f_indices, self._f_rows, self._f_d1, self._f_d2,
+         self._f_d4) = hc.force_pattern(self.grid)
+        # dense_matrix: where each entry of the banded LAPACK storage goes (solve_banded's storage may
+        # have kl extra rows)
+        self._band_ok, self._band_flat = hc.band_maps(self.n_unknowns, self.kl, self.ku,
+                                                      2 * self.kl + self.ku + 1)
 
     def dense_matrix(self, ab: np.ndarray) -> np.ndarray:
         """The (2N+5)² matrix of the banded LAPACK storage ``ab`` of :meth:`assemble`."""
-        m = self.n_unknowns
-        a = np.zeros(m * m)
-        ok = self._band_ok[: ab.shape[0]]
-        a[self._band_flat[: np.count_nonzero(ok)]] = ab[ok]
-        return a.reshape(m, m)
+        return hc.dense_from_band(ab, self.n_unknowns, self._band_ok, self._band_flat)
 
     def force_density(self, tension: np.ndarray) -> sp.csr_matrix:
         """f = T_s r_s + T r_ss − r_ssss at every node as a sparse (N, N) map acting on each of the
@@ -155,16 +117,13 @@ class HydroPaperStepper(PaperStepper):
 
     def _force_values(self, tension: np.ndarray) -> np.ndarray:
         """The CSR values of :meth:`force_density` (pattern ``_f_indptr``, ``_f_indices``)."""
-        ts = self.grid.d1.apply(tension)
-        rows = self._f_rows
-        return ts[rows] * self._f_d1 + tension[rows] * self._f_d2 - self._f_d4
+        return hc.force_values(self.grid.d1.apply(tension), tension, self._f_rows, self._f_d1, self._f_d2,
+                               self._f_d4)
 
     def _times_force(self, cols: np.ndarray, fn: sp.csr_matrix) -> np.ndarray:
         """``cols`` (q, 2N) · W · f: the velocities (q rows) of the blob forces F_j = w_j f_j as a map
         of r^{k+1} (q, 2N), in O(q N) operations for the banded f."""
-        q, n = cols.shape[0], self.grid.n
-        b = (cols.reshape(q, n, 2) * self._weights[None, :, None]).transpose(0, 2, 1).reshape(2 * q, n)
-        return (fn.T @ b.T).T.reshape(q, 2, n).transpose(0, 2, 1).reshape(q, 2 * n)
+        return hc.times_force(cols, fn, self._weights, 2)
 
     def _positions(self, st: State) -> np.ndarray:
         n = self.grid.n
@@ -205,9 +164,7 @@ class HydroPaperStepper(PaperStepper):
 
     def local_drag_blocks(self, st: State) -> np.ndarray:
         """𝓛_i = (−c/μ̄)(I + r_s r_s) per node, (N, 2, 2), at the lagged (unnormalised) tangent."""
-        t = self.grid.d1.apply(st.r)
-        p = self.params
-        return (-p.c / p.mu) * (np.eye(2)[None] + t[:, :, None] * t[:, None, :])
+        return hc.local_drag_blocks(self.grid, self.params, st.r)
 
     def add_interactions(self, a: np.ndarray, st: State, tension: np.ndarray, *,
                          compiled: bool | None = None) -> None:
@@ -274,10 +231,7 @@ class HydroPaperStepper(PaperStepper):
         torque on the sphere including the filament's flow, i.e. the one that balances the elastic
         and electric torques in the step (not −η̄Ω of the isolated sphere), so the three still sum
         to zero."""
-        d = super().diagnostics(st)
-        if self.coupling:
-            d["torque_hydro"] = -(d["torque_elastic"] + d["torque_electric"])
-        return d
+        return hc.hydro_torque(super().diagnostics(st), self.coupling)
 
 
 def build(params: Params, numerics: Numerics, backend: str | None = None) -> HydroPaperStepper:

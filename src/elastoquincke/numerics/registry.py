@@ -9,9 +9,10 @@ the schemes (``--help``, validation) never loads compiled kernels.
 Model variants: ``"full"`` — the sphere with its planar filament (``Params(filament=True)``);
 ``"particle"`` — the lone sphere (``Params(filament=False)``); ``"full3d"`` and ``"particle3d"`` — the
 same in three dimensions (``Params(motion="3d")``, :mod:`.three_d`); ``"full-rpy"`` — the planar
-sphere and filament with hydrodynamic interactions (``Params(hydrodynamics="rpy")``,
-:mod:`.hydro_stepper`); ``"multi3d"`` — several filaments on the sphere in 3D
-(``Params(motion="3d", clamps=...)``, :mod:`.three_d_multi`); see :func:`model_of`.
+sphere and filament with hydrodynamic interactions (``Params(hydrodynamics="rpy")``, :mod:`.hydro_bdf2`,
+:mod:`.hydro_stepper`), ``"full3d-rpy"`` the same in 3D (:mod:`.hydro_bdf2_3d`, :mod:`.hydro_stepper_3d`);
+``"multi3d"`` — several filaments on the sphere in 3D (``Params(motion="3d", clamps=...)``,
+:mod:`.three_d_multi`); see :func:`model_of`.
 
 A new scheme is one module with a ``build(params, numerics, backend)`` function that returns a stepper
 (the interface is described in ``docs/architecture.md``), one :class:`SchemeInfo` entry below, and a
@@ -108,7 +109,8 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         order=2,
         description="second-order BDF with the tension solved together with the shape",
         builders={"full": f"{_PKG}.bdf2:build", "particle": f"{_PKG}.particle:build",
-                  "full3d": f"{_PKG}.three_d_bdf2:build", "particle3d": f"{_PKG}.three_d_bdf2:build"},
+                  "full3d": f"{_PKG}.three_d_bdf2:build", "particle3d": f"{_PKG}.three_d_bdf2:build",
+                  "full-rpy": f"{_PKG}.hydro_bdf2:build", "full3d-rpy": f"{_PKG}.hydro_bdf2_3d:build"},
         # 0.025: σ_r 0.34 %, amplitude 0.045 %, period 0.051 % (0.03 meets them too, σ_r 0.498 %,
         # but does not divide the default save_every = 0.05; 0.04 misses σ_r, 0.91 %)
         default_dt=0.025,
@@ -119,7 +121,8 @@ SCHEME_TABLE: tuple[SchemeInfo, ...] = (
         description="the paper's Appendix A scheme: backward Euler with the tension lagged",
         builders={"full": f"{_PKG}.fast:build", "particle": f"{_PKG}.particle:build",
                   "full3d": f"{_PKG}.three_d_fast:build", "particle3d": f"{_PKG}.three_d_fast:build",
-                  "full-rpy": f"{_PKG}.hydro_stepper:build", "multi3d": f"{_PKG}.three_d_multi:build"},
+                  "full-rpy": f"{_PKG}.hydro_stepper:build", "multi3d": f"{_PKG}.three_d_multi:build",
+                  "full3d-rpy": f"{_PKG}.hydro_stepper_3d:build"},
         stability_hint=_paper_hint,
         default_dt=5e-3,  # the paper's Δt, and β_p·Δt = 0.5 at β_p = 100 (its stability limit)
     ),
@@ -205,7 +208,7 @@ def check_compatible(params: Params, numerics: Numerics) -> None:
             f"hydrodynamics={params.hydrodynamics!r} is not implemented for scheme={numerics.scheme!r} "
             f"with the model {model!r} (implemented: "
             f"{', '.join(f'scheme={n!r}' for n in have) or 'none for this model'}; "
-            "hydrodynamics='rpy' needs motion='planar', filament=True, scheme='paper')")
+            "hydrodynamics='rpy' needs filament=True)")
     if model == "multi3d" and have:
         raise ParameterError(f"several filaments (clamps with {params.n_filaments} pairs) are implemented "
                              f"for scheme={' or '.join(map(repr, have))} only; pass scheme={have[0]!r} "

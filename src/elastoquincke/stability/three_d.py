@@ -44,6 +44,15 @@ What is computed here (Ē, α, μ̄ as given; default Δt = 5e-3 like the simula
   E): a fixed point of the step followed by the rotation by −ω_wΔt about E (an exact symmetry of the
   step, the dipole turning too), with ω_w and μ̄ unknowns at a fixed transverse dipole, continued by
   pseudo-arclength, and its co-rotating eigenvalues.
+
+**With hydrodynamic interactions** (``params.hydrodynamics == "rpy"``) the step is that of the
+interacting 3D paper scheme (:class:`~elastoquincke.numerics.hydro_stepper_3d.HydroThreeDStepper`),
+its grand mobility lagged at r^k, x_p^k and so part of the map: the reduction and the mirror stay exact
+(the mobility depends on r − x_p only, is isotropic and ignores the spin about e_p) and the Jacobians
+are those of the discrete interacting map. A planar orbit for :func:`planar_floquet_3d` then comes from
+the planar interacting stepper (:class:`~elastoquincke.numerics.hydro_stepper.HydroPaperStepper`, e.g.
+:func:`.periodic.shoot` with the same ``params``), its 3D embedding from :func:`planar_to_3d` as without
+(``benchmarks/hydro_floquet.py``, docs/hydrodynamics.md).
 """
 
 from __future__ import annotations
@@ -78,16 +87,44 @@ def planar_to_3d(st: State) -> State3D:
                    q_check=q3.quat_from_planar(st.theta_check))
 
 
+def _interacting_stepper_3d(params: Params, nm: Numerics, backend: str | None, filament: str | None,
+                            coupling: bool | None):
+    """The registry's 3D paper stepper for ``params.hydrodynamics`` (``"full3d-rpy"``), or, with an
+    interaction term switched, :class:`~elastoquincke.numerics.hydro_stepper_3d.HydroThreeDStepper`
+    built directly (the registry's builder with those switches)."""
+    from ..numerics.hydro_stepper_3d import HydroThreeDStepper
+    from ..numerics.registry import make_stepper
+
+    p3 = params if params.motion == "3d" else params.replace(motion="3d")
+    if filament is None and coupling is None:
+        stp = make_stepper(p3, nm, backend=backend)
+    else:
+        stp = HydroThreeDStepper(p3, nm, filament=filament, coupling=coupling)
+    if not isinstance(stp, HydroThreeDStepper):  # a model the reduction was not written for
+        raise ParameterError(f"hydrodynamics={params.hydrodynamics!r}: the 3D stability tools need the "
+                             f"interacting 3D paper stepper, got {type(stp).__name__}")
+    return stp
+
+
 class Reduced3DMap:
     """The 3D step map in the reduced coordinates z of the module docstring.
 
     ``q_ref`` fixes the reference orientation (its e_3 is e_p,ref, its e_1, e_2 the axes of b);
     default the planar tilt ``theta_ref`` about e_x. ``backend`` as
     :func:`~elastoquincke.numerics.three_d_fast.make_stepper_3d` (None: compiled when available).
+
+    With ``params.hydrodynamics == "rpy"`` the step is that of the interacting 3D paper scheme
+    (:class:`~elastoquincke.numerics.hydro_stepper_3d.HydroThreeDStepper`, the registry's model
+    ``"full3d-rpy"``): its grand mobility is lagged at r^k, x_p^k, so it is a function of z and part
+    of the map, and the difference Jacobians below are those of the discrete interacting map. The
+    reduction stays exact: the mobility depends on r − x_p only, is isotropic (the mirror) and ignores
+    the spin about e_p (the gauge). ``filament`` and ``coupling`` switch its interaction terms
+    (:class:`~elastoquincke.numerics.hydro_stepper_3d.HydroThreeDStepper`; rpy only; default both on).
     """
 
     def __init__(self, params: Params, n: int, dt: float = 5e-3, *, theta_ref: float = 0.0,
-                 q_ref: np.ndarray | None = None, backend: str | None = None):
+                 q_ref: np.ndarray | None = None, backend: str | None = None, filament: str | None = None,
+                 coupling: bool | None = None):
         if not params.filament:
             raise ParameterError("Reduced3DMap needs the filament (params.filament=True)")
         if params.clamp_pairs != ((0.0, 0.0),):  # an offset clamp, or several filaments (Params.clamps)
@@ -103,8 +140,14 @@ class Reduced3DMap:
                       else q3.quat_normalize(np.asarray(q_ref, float)))
         R = q3.rotation_matrix(self.q_ref)
         self.t1, self.t2, self.e_ref = R[:, 0].copy(), R[:, 1].copy(), R[:, 2].copy()
-        self.stepper = make_stepper_3d(params, Numerics(n=self.n, dt=self.dt, t_end=max(self.dt, 1.0),
-                                                        scheme="paper"), backend=backend)
+        nm = Numerics(n=self.n, dt=self.dt, t_end=max(self.dt, 1.0), scheme="paper")
+        if params.hydrodynamics == "local":
+            if filament is not None or coupling is not None:
+                raise ParameterError(f"filament and coupling (interaction terms) need hydrodynamics='rpy', "
+                                     f"got filament={filament!r}, coupling={coupling!r} with 'local'")
+            self.stepper = make_stepper_3d(params, nm, backend=backend)
+        else:
+            self.stepper = _interacting_stepper_3d(params, nm, backend, filament, coupling)
         n3 = 3 * self.n
         self.size = n3 + 11
         self.sl_b, self.sl_w, self.sl_P = slice(0, 2), slice(2, 5), slice(5, 8)
@@ -345,6 +388,9 @@ def planar_floquet_3d(params: Params, st_planar: State, K: int, dt: float, *, th
 
     The planar problem is invariant under rotations about e_x, the 3D one is not: the orbit is rotated
     so that the mean tilt of e_p from E over the period is ``theta_mean`` (None: as given).
+    ``eps`` is the difference step of :func:`odd_monodromy`; for multipliers ≳ 1e4 take 1e-10 (N = 51,
+    μ̄ = 825: ε = 1e-7 leaves single columns outside the linear range, 0.15 % in log|m|/T without
+    interactions, 1.5 % with; docs/hydrodynamics.md, "Two methods").
     """
     t0 = time.perf_counter()
     s3 = planar_to_3d(st_planar)

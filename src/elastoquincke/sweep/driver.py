@@ -306,7 +306,7 @@ class SweepResult:
 
 def _check_points(points: Sequence[Point]) -> None:
     """ParameterError (one line, before anything runs) for a full-model point whose scheme has no
-    stepper for its model, e.g. ``hydrodynamics="rpy"`` with ``scheme="bdf2"`` or ``motion="3d"``
+    stepper for its model, e.g. ``hydrodynamics="rpy"`` with ``scheme="bdf2-adaptive"``
     (:func:`elastoquincke.numerics.registry.check_compatible`)."""
     from ..numerics.registry import check_compatible
 
