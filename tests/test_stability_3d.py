@@ -268,3 +268,51 @@ def test_the_reduced_map_refuses_an_offset_clamp():
     p = Params(E=1.5, mu=700.0, alpha=0.3, motion="3d", clamp_angle=0.2)
     with pytest.raises(ParameterError, match="radial clamp"):
         Reduced3DMap(p, 21)
+
+
+def test_segmented_monodromy_of_a_strongly_unstable_beating_matches_the_kicked_run():
+    """The out-of-plane multiplier of a strongly unstable planar beating (Ē = 1.5, μ̄ = 1000, N = 21,
+    |m| ≈ 1e6 per period) by the monodromy taken over 16 pieces of the period (``segments``), against
+    method (a): the 3D run from the orbit kicked out of plane by P_x = 1e-30|P|, whose growth over one
+    whole period, (log x(t + T) − log x(t))/T, is the leading Floquet exponent once the subdominant
+    modes have decayed (docs/three_d.md, "The branches"): 0.50698177 both (measured: 4e-11 relative;
+    tolerance 1e-6). Also: 8 and 16 pieces agree to 1e-6 (measured 1e-11), and the single difference
+    over the whole period (ε·|m| ≈ 0.06) is off by more than that (0.50683, 3e-4)."""
+    from elastoquincke.numerics.three_d_fast import make_stepper_3d
+    from elastoquincke.stability import periodic
+
+    p = P700.replace(mu=1000.0)
+    n = 21
+    stp = periodic.make_fast_stepper(p, n, DT)
+    st = stp.initial_state()
+    om = np.empty(int(round(300 / DT)))
+    for k in range(om.size):
+        st = stp.step(st)
+        om[k] = st.omega
+    x = om[om.size // 2 :] - om[om.size // 2 :].mean()
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    T_sim = float(np.mean(np.diff(up[-6:]))) * DT
+    rm = periodic.ReducedMap(p, n, DT)
+    orb = periodic.shoot(p, n, rm.from_state(st), T_sim, DT)
+    start = rm.lift(orb.z, orb.dt)
+    f16 = t3.planar_floquet_3d(p, start, orb.K, orb.dt, segments=16)
+    f8 = t3.planar_floquet_3d(p, start, orb.K, orb.dt, segments=8)
+    f1 = t3.planar_floquet_3d(p, start, orb.K, orb.dt)
+    assert abs(f16.leading) > 1e5
+    assert abs(f8.exponent - f16.exponent) < 1e-6 * f16.exponent
+    assert abs(f1.exponent - f16.exponent) > 1e-6 * f16.exponent
+    # method (a): the kicked 3D run from the same planar state (θ_m as the orbit's own: theta_mean=None)
+    s3 = make_stepper_3d(p, Numerics(n=n, dt=orb.dt, t_end=1.0, scheme="paper"))
+    st3 = t3.planar_to_3d(start)
+    st3.P[0] = 1e-30 * np.linalg.norm(st3.P)
+    oop = []
+    while not oop or oop[-1] < 1e-3:
+        st3 = s3.step(st3)
+        oop.append(float(np.max(np.abs(st3.r[:, 0]))))
+    oop = np.log(np.asarray(oop))
+    K = orb.K
+    last = (oop[-K:] - oop[-2 * K : -K]) / (K * orb.dt)  # the growth over the last whole period
+    f_run = t3.planar_floquet_3d(p, start, orb.K, orb.dt, theta_mean=None, segments=16)
+    assert abs(np.median(last) - f_run.exponent) < 1e-6 * f_run.exponent  # measured 4e-11 relative
+    with pytest.raises(ParameterError, match="segments"):
+        t3.odd_monodromy(rm=t3.Reduced3DMap(p, n, DT), z=np.zeros(3 * n + 11), k=10, segments=0)

@@ -60,14 +60,15 @@ START = dict(theta0=0.01, eps_P=1e-3, eps_P_out=1e-3, phi0=0.3)
 TRANSIENT = dict(E=1.5, mu=1000.0)
 
 #: Out-of-plane Floquet multipliers of the planar beating, stability/three_d.py ``planar_floquet_3d``
-#: at N = 31, Δt = 5e-3, θ_m = 0 (docs/three_d.md, "The branches"): (Ē, μ̄, period T, |m|, log|m|/T).
+#: at N = 31, Δt = 5e-3, θ_m = 0 (docs/three_d.md, "The branches"): (Ē, μ̄, period T, |m|, log|m|/T);
+#: |m| > 1e6 over 16 pieces of the period (``segments=16``).
 BEATING_FLOQUET = (
     (1.2, 5000.0, 37.93, 3.59, 0.034),
     (1.5, 650.0, 19.33, 1.65, 0.026),
     (1.5, 700.0, 20.98, 9.38, 0.107),
     (1.5, 800.0, 24.18, 1.03e3, 0.287),
-    (1.5, 1000.0, 31.33, 5.1e6, 0.493),
-    (1.7, 450.0, 40.57, 3.0e7, 0.424),
+    (1.5, 1000.0, 31.33, 5.46e6, 0.495),
+    (1.7, 450.0, 40.57, 4.36e15, 0.888),
 )
 #: The same for the planar steady spinning over one turn (N = 31).
 SPINNING_FLOQUET = ((1.5, 2000.0, 12.90, 128.9, 0.313),)

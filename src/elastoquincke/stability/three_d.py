@@ -342,9 +342,28 @@ def axial_spinning(params: Params, n: int, dt: float = 5e-3, *, sign: float = 1.
 
 
 # ---- out-of-plane Floquet multipliers of planar periodic states -----------------------------------------
-def odd_monodromy(rm: Reduced3DMap, z: np.ndarray, k: int, eps: float = 1e-7) -> np.ndarray:
+def odd_monodromy(rm: Reduced3DMap, z: np.ndarray, k: int, eps: float = 1e-7,
+                  segments: int = 1) -> np.ndarray:
     """The odd (out-of-plane) block of ∂F^k/∂z about a planar z: one-sided differences, exact to O(ε³)
-    in the odd block by the mirror symmetry (module docstring). (N + 5) runs of k steps."""
+    in the odd block by the mirror symmetry (module docstring). (N + 5) runs of k steps.
+
+    ``segments`` > 1: the product of the odd blocks over that many consecutive pieces of the k steps,
+    each about the planar state where it starts (the blocks of a product of mirror-symmetric maps are
+    the products of the blocks). A strongly unstable orbit needs it: a single difference of size ε
+    grows by the whole multiplier |m| over k steps and leaves the linear range once ε·|m| is not small
+    (|m| ≳ 1e6 at ε = 1e-7), while each piece grows only by about |m|^(1/segments).
+    """
+    segments = int(segments)
+    if segments < 1 or segments > k:
+        raise ParameterError(f"segments (pieces of the monodromy) must be in 1 … k = {k}, got {segments}")
+    if segments > 1:
+        ends = np.linspace(0, k, segments + 1).round().astype(int)
+        M, zi = None, z
+        for a, b in zip(ends[:-1], ends[1:]):
+            J = odd_monodromy(rm, zi, int(b - a), eps)
+            M = J if M is None else J @ M
+            zi = rm.advance(zi, int(b - a))
+        return M
     base = rm.advance(z, k)
     o = rm.odd
     M = np.empty((o.size, o.size))
@@ -382,7 +401,7 @@ class FloquetOdd:
 
 
 def planar_floquet_3d(params: Params, st_planar: State, K: int, dt: float, *, theta_mean: float | None = None,
-                      eps: float = 1e-7, backend: str | None = None) -> FloquetOdd:
+                      eps: float = 1e-7, backend: str | None = None, segments: int = 1) -> FloquetOdd:
     """Out-of-plane multipliers of the planar orbit through ``st_planar`` (a planar stepper state on the
     orbit, step ``dt``, period K·dt) embedded in 3D.
 
@@ -390,7 +409,9 @@ def planar_floquet_3d(params: Params, st_planar: State, K: int, dt: float, *, th
     so that the mean tilt of e_p from E over the period is ``theta_mean`` (None: as given).
     ``eps`` is the difference step of :func:`odd_monodromy`; for multipliers ≳ 1e4 take 1e-10 (N = 51,
     μ̄ = 825: ε = 1e-7 leaves single columns outside the linear range, 0.15 % in log|m|/T without
-    interactions, 1.5 % with; docs/hydrodynamics.md, "Two methods").
+    interactions, 1.5 % with; docs/hydrodynamics.md, "Two methods"). For multipliers ≳ 1e6 a smaller
+    ε is not enough: pass ``segments`` (:func:`odd_monodromy`) so that each piece grows by ≲ 1e2
+    (docs/three_d.md, "The branches").
     """
     t0 = time.perf_counter()
     s3 = planar_to_3d(st_planar)
@@ -414,7 +435,7 @@ def planar_floquet_3d(params: Params, st_planar: State, K: int, dt: float, *, th
     z[rm.sl_r] = (z0[rm.sl_r].reshape(-1, 3) @ G.T).ravel()
     zK = rm.advance(z, K)
     closure = float(np.max(np.abs((zK - z) / rm.scale)[rm.even]))
-    M = odd_monodromy(rm, z, K, eps)
+    M = odd_monodromy(rm, z, K, eps, segments)
     m = np.linalg.eigvals(M)
     m = m[np.argsort(-np.abs(m))]
     return FloquetOdd(m, K, dt, tm + shift, closure, time.perf_counter() - t0)
