@@ -51,20 +51,27 @@ def _key(model, mu, n, dt, t_settle, theta_mean, eps) -> str:
     return f"{model}:{mu:g}:{n}:{dt:g}:{t_settle:g}:{th}" + ("" if eps == 1e-7 else f":{eps:g}")
 
 
-def planar_orbit(p: Params, n: int, dt: float, t_settle: float, tol: float = 1e-8):
-    """The planar beating: a planar run (the registry's paper stepper for ``p``) from the paper's start
-    to ``t_settle``, its period from the upward crossings of Ω through its mean over the second half,
-    then shooting (Δt = T/K within half a step of ``dt``). Returns (orbit, info) with the run's
-    period and mean tilt over its last period."""
+def _planar_run(p: Params, n: int, dt: float, t_end: float):
+    """The planar run (the registry's paper stepper for ``p``) from the paper's start to ``t_end``:
+    (last state, Ω and θ at every step, the steps where Ω crosses its mean over the second half
+    upwards)."""
     stp = periodic.make_fast_stepper(p, n, dt)
     st = stp.initial_state()
-    k_end = int(round(t_settle / dt))
+    k_end = int(round(t_end / dt))
     om, th = np.empty(k_end), np.empty(k_end)
     for k in range(k_end):
         st = stp.step(st)
         om[k], th[k] = st.omega, st.theta
     x = om[k_end // 2:] - om[k_end // 2:].mean()
-    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    return st, om, th, np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+
+
+def planar_orbit(p: Params, n: int, dt: float, t_settle: float, tol: float = 1e-8):
+    """The planar beating: a planar run (the registry's paper stepper for ``p``) from the paper's start
+    to ``t_settle``, its period from the upward crossings of Ω through its mean over the second half,
+    then shooting (Δt = T/K within half a step of ``dt``). Returns (orbit, info) with the run's
+    period and mean tilt over its last period."""
+    st, om, th, up = _planar_run(p, n, dt, t_settle)
     T_run = float(np.mean(np.diff(up[-6:]))) * dt
     K_run = int(round(T_run / dt))
     rm = periodic.ReducedMap(p, n, dt)
@@ -91,15 +98,7 @@ def kicked_rates(model: str, mu: float, n: int, dt: float, t_kick: float, t_more
 
     p = Params(E=1.5, mu=mu, alpha=0.3, hydrodynamics=model)
     t0 = time.process_time()
-    stp = periodic.make_fast_stepper(p, n, dt)
-    st = stp.initial_state()
-    k_kick = int(round(t_kick / dt))
-    om, th = np.empty(k_kick), np.empty(k_kick)
-    for k in range(k_kick):
-        st = stp.step(st)
-        om[k], th[k] = st.omega, st.theta
-    x = om[k_kick // 2:] - om[k_kick // 2:].mean()
-    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    st, om, th, up = _planar_run(p, n, dt, t_kick)
     K = int(round(np.mean(np.diff(up[-4:]))))
     s3 = make_stepper(p.replace(motion="3d"), Numerics(n=n, dt=dt, scheme="paper"))
     st3 = t3.planar_to_3d(st)

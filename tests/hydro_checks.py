@@ -1,6 +1,7 @@
-"""Helpers shared by the tests of the 3D steppers with interactions (tests/test_hydro_3d.py,
-tests/test_hydro_bdf2_3d.py): running a stepper, relative errors, the balance scales of a rate, and
-the planar-reduction comparison of a 3D interacting stepper with its planar counterpart. Each test
+"""Helpers shared by the tests of the steppers with interactions (tests/test_hydro_3d.py,
+tests/test_hydro_bdf2.py, tests/test_hydro_bdf2_3d.py): running a stepper, relative errors, the balance
+scales of a rate, the planar-reduction comparison of a 3D interacting stepper with its planar
+counterpart, and the compiled interaction terms of a bdf2 stepper against its NumPy reference. Each test
 states its own source and tolerances and passes the tolerances in.
 """
 
@@ -68,3 +69,20 @@ def check_planar_reduction(p: Params, planar, three_d, steps: int, *, rel_tol: f
         assert np.max(np.abs(np.asarray(rec[key][1]) - np.asarray(rec[key][0]))) <= rel_tol * sc, key
     assert out == 0.0
     return {k: v[0] for k, v in rec.items()}
+
+
+def check_compiled_terms_match_reference(stepper_cls, params, numerics, st, bound):
+    """For each combination of terms (filament rpy/local, coupling on/off), the compiled interaction
+    terms of the bdf2 system at ``st`` against the NumPy reference that forms the grand mobility: the
+    terms are there (they change a by > 1e-3 of max |a|, and b), and compiled = reference to ``bound``
+    of max |a|, max |b|."""
+    for filament, coupling in (("rpy", True), ("rpy", False), ("local", True)):
+        s = stepper_cls(params, numerics, filament=filament, coupling=coupling)
+        a0, b0, _, r_ext, xp_ext, _ = s.bdf_matrix(st)
+        got, ref, bg, br = a0.copy(), a0.copy(), b0.copy(), b0.copy()
+        s.add_interactions(got, bg, st, r_ext, xp_ext, compiled=True)
+        s.add_interactions(ref, br, st, r_ext, xp_ext, compiled=False)
+        assert np.max(np.abs(ref - a0)) > 1e-3 * np.max(np.abs(a0))  # the terms are there
+        assert np.max(np.abs(br - b0)) > 0.0
+        assert np.max(np.abs(got - ref)) < bound * np.max(np.abs(ref))
+        assert np.max(np.abs(bg - br)) < bound * np.max(np.abs(br))

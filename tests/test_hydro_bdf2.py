@@ -16,6 +16,7 @@ from elastoquincke.numerics.bdf2 import BDF2Stepper
 from elastoquincke.numerics.hydro_bdf2 import HydroBDF2Stepper
 from elastoquincke.numerics.hydro_stepper import HydroPaperStepper
 from elastoquincke.numerics.registry import make_stepper
+from hydro_checks import check_compiled_terms_match_reference
 
 PAPER = dict(E=1.5, alpha=0.3)  # Fig. 3 of the paper (Ē = 1.5, α = 0.3)
 
@@ -66,16 +67,7 @@ def test_compiled_interaction_terms_match_the_numpy_reference(n):
     p = Params(mu=825.0, hydrodynamics="rpy", **PAPER)
     nm = Numerics(n=n, dt=0.025, eps_P=0.2)
     st = _run(BDF2Stepper(p.replace(hydrodynamics="local"), nm), 40)
-    for filament, coupling in (("rpy", True), ("rpy", False), ("local", True)):
-        s = HydroBDF2Stepper(p, nm, filament=filament, coupling=coupling)
-        a0, b0, _, r_ext, xp_ext, _ = s.bdf_matrix(st)
-        got, ref, bg, br = a0.copy(), a0.copy(), b0.copy(), b0.copy()
-        s.add_interactions(got, bg, st, r_ext, xp_ext, compiled=True)
-        s.add_interactions(ref, br, st, r_ext, xp_ext, compiled=False)
-        assert np.max(np.abs(ref - a0)) > 1e-3 * np.max(np.abs(a0))  # the terms are there
-        assert np.max(np.abs(br - b0)) > 0.0
-        assert np.max(np.abs(got - ref)) < 1e-14 * np.max(np.abs(ref))
-        assert np.max(np.abs(bg - br)) < 1e-14 * np.max(np.abs(br))
+    check_compiled_terms_match_reference(HydroBDF2Stepper, p, nm, st, 1e-14)
 
 
 def test_second_order_in_dt():

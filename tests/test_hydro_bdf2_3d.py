@@ -19,7 +19,7 @@ from elastoquincke.numerics.hydro_bdf2_3d import HydroThreeDBDF2Stepper
 from elastoquincke.numerics.registry import make_stepper, model_of
 from elastoquincke.numerics.three_d_bdf2 import ThreeDBDF2Stepper
 from elastoquincke.params import Numerics, Params
-from hydro_checks import check_planar_reduction
+from hydro_checks import check_compiled_terms_match_reference, check_planar_reduction
 from hydro_checks import rel as _rel
 from hydro_checks import run as _run
 from hydro_checks import scales as _scales
@@ -62,16 +62,7 @@ def test_compiled_interaction_terms_match_the_numpy_reference(clamp):
     nm = Numerics(n=21, dt=0.025, eps_P=0.05, theta0=0.5)
     loc = ThreeDBDF2Stepper(p.replace(hydrodynamics="local"), nm, eps_P_out=0.05)
     st = _run(loc, 30).rotated([0.3, 0.5, 0.8], 0.7)
-    for filament, coupling in (("rpy", True), ("rpy", False), ("local", True)):
-        s = HydroThreeDBDF2Stepper(p, nm, filament=filament, coupling=coupling)
-        a0, b0, _, r_ext, xp_ext, _ = s.bdf_matrix(st)
-        got, ref, bg, br = a0.copy(), a0.copy(), b0.copy(), b0.copy()
-        s.add_interactions(got, bg, st, r_ext, xp_ext, compiled=True)
-        s.add_interactions(ref, br, st, r_ext, xp_ext, compiled=False)
-        assert np.max(np.abs(ref - a0)) > 1e-3 * np.max(np.abs(a0))  # the terms are there
-        assert np.max(np.abs(br - b0)) > 0.0
-        assert np.max(np.abs(got - ref)) < 1e-14 * np.max(np.abs(ref))
-        assert np.max(np.abs(bg - br)) < 1e-14 * np.max(np.abs(br))
+    check_compiled_terms_match_reference(HydroThreeDBDF2Stepper, p, nm, st, 1e-14)
 
 
 # ---- planar reduction ---------------------------------------------------------------------------------

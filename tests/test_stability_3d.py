@@ -208,6 +208,28 @@ def test_whirling_bifurcates_subcritically_and_is_unstable():
     assert w2.sigma_leading.imag == 0.0 and w2.sigma_leading.real > 1e-5
 
 
+def _planar_orbit(p, n, t_settle, *, st0=None, crossings=None):
+    """The planar beating of ``p``: a planar run (compiled paper scheme, Δt = DT) from ``st0`` (default
+    the stepper's initial state) to ``t_settle``, its period from the upward crossings of Ω through its
+    mean over the second half (the last ``crossings`` of them, default all), then shooting on the planar
+    step map. Returns (the planar ReducedMap, the orbit)."""
+    from elastoquincke.stability import periodic
+
+    stp = periodic.make_fast_stepper(p, n, DT)
+    st = stp.initial_state() if st0 is None else st0
+    om = np.empty(int(round(t_settle / DT)))
+    for k in range(om.size):
+        st = stp.step(st)
+        om[k] = st.omega
+    x = om[om.size // 2 :] - om[om.size // 2 :].mean()
+    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
+    if crossings is not None:
+        up = up[-crossings:]
+    T_sim = float(np.mean(np.diff(up))) * DT
+    rm = periodic.ReducedMap(p, n, DT)
+    return rm, periodic.shoot(p, n, rm.from_state(st), T_sim, DT)
+
+
 @pytest.mark.slow
 def test_planar_beating_is_unstable_out_of_the_plane():
     """The planar limit cycle (shooting on the planar step map, stability.periodic), embedded in 3D with
@@ -216,20 +238,9 @@ def test_planar_beating_is_unstable_out_of_the_plane():
     over K ≈ 4200 steps), and a real multiplier > 1: the beating leaves the plane (N = 21, μ̄ = 700:
     measured 9.4 at N = 31, 20.8 at N = 51; docs/three_d.md "Stability in 3D")."""
     from elastoquincke.numerics.paper_numpy import PaperStepper
-    from elastoquincke.stability import periodic
 
     p = P700
-    stp = periodic.make_fast_stepper(p, N, DT)
-    st = PaperStepper(p, Numerics(n=N, dt=DT)).initial_state()
-    om = np.empty(int(round(500 / DT)))
-    for k in range(om.size):
-        st = stp.step(st)
-        om[k] = st.omega
-    x = om[om.size // 2 :] - om[om.size // 2 :].mean()
-    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
-    T_sim = float(np.mean(np.diff(up))) * DT
-    rm = periodic.ReducedMap(p, N, DT)
-    orb = periodic.shoot(p, N, rm.from_state(st), T_sim, DT)
+    rm, orb = _planar_orbit(p, N, 500.0, st0=PaperStepper(p, Numerics(n=N, dt=DT)).initial_state())
     f = t3.planar_floquet_3d(p, rm.lift(orb.z, orb.dt), orb.K, orb.dt, theta_mean=0.0)
     assert f.closure < 1e-7
     assert abs(f.theta_mean) < 1e-12
@@ -279,21 +290,10 @@ def test_segmented_monodromy_of_a_strongly_unstable_beating_matches_the_kicked_r
     tolerance 1e-6). Also: 8 and 16 pieces agree to 1e-6 (measured 1e-11), and the single difference
     over the whole period (ε·|m| ≈ 0.06) is off by more than that (0.50683, 3e-4)."""
     from elastoquincke.numerics.three_d_fast import make_stepper_3d
-    from elastoquincke.stability import periodic
 
     p = P700.replace(mu=1000.0)
     n = 21
-    stp = periodic.make_fast_stepper(p, n, DT)
-    st = stp.initial_state()
-    om = np.empty(int(round(300 / DT)))
-    for k in range(om.size):
-        st = stp.step(st)
-        om[k] = st.omega
-    x = om[om.size // 2 :] - om[om.size // 2 :].mean()
-    up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
-    T_sim = float(np.mean(np.diff(up[-6:]))) * DT
-    rm = periodic.ReducedMap(p, n, DT)
-    orb = periodic.shoot(p, n, rm.from_state(st), T_sim, DT)
+    rm, orb = _planar_orbit(p, n, 300.0, crossings=6)
     start = rm.lift(orb.z, orb.dt)
     f16 = t3.planar_floquet_3d(p, start, orb.K, orb.dt, segments=16)
     f8 = t3.planar_floquet_3d(p, start, orb.K, orb.dt, segments=8)

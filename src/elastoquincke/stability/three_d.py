@@ -342,6 +342,13 @@ def axial_spinning(params: Params, n: int, dt: float = 5e-3, *, sign: float = 1.
 
 
 # ---- out-of-plane Floquet multipliers of planar periodic states -----------------------------------------
+def _check_segments(segments, k: int) -> int:
+    segments = int(segments)
+    if segments < 1 or segments > k:
+        raise ParameterError(f"segments (pieces of the monodromy) must be in 1 … k = {k}, got {segments}")
+    return segments
+
+
 def odd_monodromy(rm: Reduced3DMap, z: np.ndarray, k: int, eps: float = 1e-7,
                   segments: int = 1) -> np.ndarray:
     """The odd (out-of-plane) block of ∂F^k/∂z about a planar z: one-sided differences, exact to O(ε³)
@@ -353,9 +360,7 @@ def odd_monodromy(rm: Reduced3DMap, z: np.ndarray, k: int, eps: float = 1e-7,
     grows by the whole multiplier |m| over k steps and leaves the linear range once ε·|m| is not small
     (|m| ≳ 1e6 at ε = 1e-7), while each piece grows only by about |m|^(1/segments).
     """
-    segments = int(segments)
-    if segments < 1 or segments > k:
-        raise ParameterError(f"segments (pieces of the monodromy) must be in 1 … k = {k}, got {segments}")
+    segments = _check_segments(segments, k)
     if segments > 1:
         ends = np.linspace(0, k, segments + 1).round().astype(int)
         M, zi = None, z
@@ -414,6 +419,7 @@ def planar_floquet_3d(params: Params, st_planar: State, K: int, dt: float, *, th
     (docs/three_d.md, "The branches").
     """
     t0 = time.perf_counter()
+    segments = _check_segments(segments, K)  # before the K steps below
     s3 = planar_to_3d(st_planar)
     rm0 = Reduced3DMap(params, st_planar.r.shape[0], dt, theta_ref=st_planar.theta, backend=backend)
     z0 = rm0.reduce(s3)
